@@ -1,0 +1,93 @@
+<mujoco model="quadrotor">
+  <!--
+    A 450 mm-class X-frame quadrotor (F450-type frame, 2212 motors, 10x4.5 propellers, 3S 2200 mAh battery).
+    Body frame: x forward, y left, z up. Where each number comes from: assets/README.md.
+    Rotor order (read by name): front_left, front_right, rear_right, rear_left.
+  -->
+  <compiler angle="radian"/>
+
+  <default>
+    <default class="quad">
+      <default class="quad_visual">
+        <geom group="2" contype="0" conaffinity="0" density="0"/>
+      </default>
+      <default class="quad_collision">
+        <geom group="3" contype="1" conaffinity="1" density="0" condim="3" friction="0.8 0.01 0.001"/>
+      </default>
+      <default class="rotor">
+        <!-- ctrl is rotor thrust in N along the site's z axis; max 6 N each gives thrust-to-weight 2.04. -->
+        <motor ctrllimited="true" ctrlrange="0 6.0"/>
+      </default>
+    </default>
+  </default>
+
+  <asset>
+    <material name="quad_frame" rgba="0.15 0.15 0.17 1"/>
+    <material name="quad_arm_front" rgba="0.85 0.2 0.15 1"/>
+    <material name="quad_arm_rear" rgba="0.9 0.9 0.9 1"/>
+    <material name="quad_battery" rgba="0.2 0.35 0.8 1"/>
+    <material name="quad_prop" rgba="0.6 0.6 0.6 0.5"/>
+  </asset>
+
+  <worldbody>
+    <body name="quad" pos="0 0 1" childclass="quad">
+      <freejoint name="quad_root"/>
+      <!-- Lumped rigid body: mass and principal inertia from the component budget in assets/README.md. -->
+      <inertial pos="0 0 0" mass="1.2" diaginertia="0.00976 0.00991 0.01945"/>
+
+      <geom name="quad_core" class="quad_visual" type="box" size="0.07 0.07 0.025" material="quad_frame"/>
+      <geom name="quad_battery" class="quad_visual" type="box" size="0.0525 0.017 0.012" pos="0 0 -0.037" material="quad_battery"/>
+      <geom name="quad_arm_fl" class="quad_visual" type="capsule" size="0.008" fromto="0 0 0 0.159 0.159 0" material="quad_arm_front"/>
+      <geom name="quad_arm_fr" class="quad_visual" type="capsule" size="0.008" fromto="0 0 0 0.159 -0.159 0" material="quad_arm_front"/>
+      <geom name="quad_arm_rr" class="quad_visual" type="capsule" size="0.008" fromto="0 0 0 -0.159 -0.159 0" material="quad_arm_rear"/>
+      <geom name="quad_arm_rl" class="quad_visual" type="capsule" size="0.008" fromto="0 0 0 -0.159 0.159 0" material="quad_arm_rear"/>
+      <geom name="quad_motor_fl" class="quad_visual" type="cylinder" size="0.014 0.015" pos="0.159 0.159 0.01" material="quad_frame"/>
+      <geom name="quad_motor_fr" class="quad_visual" type="cylinder" size="0.014 0.015" pos="0.159 -0.159 0.01" material="quad_frame"/>
+      <geom name="quad_motor_rr" class="quad_visual" type="cylinder" size="0.014 0.015" pos="-0.159 -0.159 0.01" material="quad_frame"/>
+      <geom name="quad_motor_rl" class="quad_visual" type="cylinder" size="0.014 0.015" pos="-0.159 0.159 0.01" material="quad_frame"/>
+      <geom name="quad_prop_fl" class="quad_visual" type="cylinder" size="0.127 0.002" pos="0.159 0.159 0.03" material="quad_prop"/>
+      <geom name="quad_prop_fr" class="quad_visual" type="cylinder" size="0.127 0.002" pos="0.159 -0.159 0.03" material="quad_prop"/>
+      <geom name="quad_prop_rr" class="quad_visual" type="cylinder" size="0.127 0.002" pos="-0.159 -0.159 0.03" material="quad_prop"/>
+      <geom name="quad_prop_rl" class="quad_visual" type="cylinder" size="0.127 0.002" pos="-0.159 0.159 0.03" material="quad_prop"/>
+
+      <geom name="quad_hull" class="quad_collision" type="box" size="0.07 0.07 0.05" pos="0 0 -0.02"/>
+      <geom name="quad_guard_fl" class="quad_collision" type="sphere" size="0.03" pos="0.159 0.159 0"/>
+      <geom name="quad_guard_fr" class="quad_collision" type="sphere" size="0.03" pos="0.159 -0.159 0"/>
+      <geom name="quad_guard_rr" class="quad_collision" type="sphere" size="0.03" pos="-0.159 -0.159 0"/>
+      <geom name="quad_guard_rl" class="quad_collision" type="sphere" size="0.03" pos="-0.159 0.159 0"/>
+
+      <site name="quad_imu" pos="0 0 0" size="0.01" rgba="1 1 0 1" group="4"/>
+      <!-- Rotor sites on the rotor plane (z = 0, through the centre of mass); thrust acts along site z. -->
+      <site name="rotor_front_left" pos="0.159 0.159 0" size="0.01" group="4"/>
+      <site name="rotor_front_right" pos="0.159 -0.159 0" size="0.01" group="4"/>
+      <site name="rotor_rear_right" pos="-0.159 -0.159 0" size="0.01" group="4"/>
+      <site name="rotor_rear_left" pos="-0.159 0.159 0" size="0.01" group="4"/>
+      <!-- Downward camera: looks along body -z, image up = body +x. -->
+      <camera name="quad_down" pos="0 0 -0.05" xyaxes="0 -1 0 1 0 0" fovy="90"/>
+      <camera name="quad_chase" pos="-1.6 0 0.8" xyaxes="0 -1 0 0.45 0 0.89" mode="track"/>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <!-- gear = [force (3), torque (3)] in the site frame: unit thrust along z and the propeller's reaction
+         yaw moment k = 0.016 N m per N. Front-left and rear-right spin counter-clockwise seen from above
+         (reaction -z); front-right and rear-left spin clockwise (reaction +z). -->
+    <motor name="thrust_front_left" class="rotor" site="rotor_front_left" gear="0 0 1 0 0 -0.016"/>
+    <motor name="thrust_front_right" class="rotor" site="rotor_front_right" gear="0 0 1 0 0 0.016"/>
+    <motor name="thrust_rear_right" class="rotor" site="rotor_rear_right" gear="0 0 1 0 0 -0.016"/>
+    <motor name="thrust_rear_left" class="rotor" site="rotor_rear_left" gear="0 0 1 0 0 0.016"/>
+  </actuator>
+
+  <sensor>
+    <gyro name="quad_gyro" site="quad_imu"/>
+    <accelerometer name="quad_accel" site="quad_imu"/>
+    <framepos name="quad_pos" objtype="site" objname="quad_imu"/>
+    <framequat name="quad_quat" objtype="site" objname="quad_imu"/>
+    <framelinvel name="quad_linvel" objtype="site" objname="quad_imu"/>
+  </sensor>
+
+  <keyframe>
+    <!-- m g / 4 = 1.2 * 9.81 / 4 = 2.943 N per rotor holds the quad still at 1 m. -->
+    <key name="hover" qpos="0 0 1 1 0 0 0" ctrl="2.943 2.943 2.943 2.943"/>
+  </keyframe>
+</mujoco>

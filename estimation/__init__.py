@@ -1,0 +1,1 @@
+"""Car state estimation and trajectory prediction (pure numpy/scipy/filterpy)."""

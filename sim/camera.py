@@ -1,0 +1,112 @@
+"""The camera-rate sensor shim: noisy, sparse, optionally late, dropped or out of view."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.transforms import FloatArray, wrap_angle
+from sim.world import World
+
+MEAS_POS = slice(0, 3)
+MEAS_YAW = 3
+MEAS_DIM = 4
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Camera shim options.
+
+    Attributes:
+        noise: variance r of v ~ N(0, r I) on ``[x y z yaw]`` (m^2 and rad^2).
+        latency_s: delay between capture and delivery (the measurement keeps its capture time).
+        dropout_prob: probability that a frame is lost.
+        fov_half_angle_deg: half-angle of the downward camera's view cone; ``None`` sees everywhere.
+        outlier_prob: probability that a frame carries a gross position error of ``outlier_m``.
+        outlier_m: size of that error, in a random horizontal direction.
+    """
+
+    noise: float = 1.0e-4
+    latency_s: float = 0.0
+    dropout_prob: float = 0.0
+    fov_half_angle_deg: float | None = None
+    outlier_prob: float = 0.0
+    outlier_m: float = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class Measurement:
+    """One camera frame: ``z = [x, y, z, yaw]`` (world frame, yaw in (-pi, pi]) captured at ``t_capture``."""
+
+    t_capture: float
+    t_delivered: float
+    z: FloatArray
+    outlier: bool = False
+
+
+@dataclass
+class CameraStats:
+    frames: int = 0
+    delivered: int = 0
+    dropped: int = 0
+    out_of_view: int = 0
+    outliers_injected: int = 0
+
+
+class Camera:
+    """Measures the car's pose from MuJoCo's data every ``control_per_camera`` control steps."""
+
+    def __init__(self, config: CameraConfig, control_per_camera: int, world: World, rng: np.random.Generator):
+        self.config = config
+        self._every = control_per_camera
+        self._world = world
+        self._rng = rng
+        self._sigma = math.sqrt(config.noise)
+        self._cos_fov = (
+            math.cos(math.radians(config.fov_half_angle_deg)) if config.fov_half_angle_deg is not None else None
+        )
+        self._pending: deque[Measurement] = deque()
+        self.stats = CameraStats()
+
+    def in_view(self, car_position: FloatArray) -> bool:
+        if self._cos_fov is None:
+            return True
+        cam_pos, axis = self._world.camera_pose()
+        ray = car_position - cam_pos
+        dist = float(np.linalg.norm(ray))
+        return dist > 0 and float(axis @ ray) / dist >= self._cos_fov
+
+    def measure(self, control_step: int, t: float) -> Measurement | None:
+        """Call once per control step at time ``t``; returns the measurement delivered now, if any."""
+        if control_step % self._every == 0:
+            self._capture(t)
+        if self._pending and self._pending[0].t_delivered <= t + 1e-9:
+            self.stats.delivered += 1
+            return self._pending.popleft()
+        return None
+
+    def _capture(self, t: float) -> None:
+        self.stats.frames += 1
+        pose = self._world.car_pose()
+        # Draw all random numbers for every frame so that options do not shift the random stream.
+        noise = self._rng.normal(0.0, self._sigma, MEAS_DIM)
+        dropped = self._rng.random() < self.config.dropout_prob
+        is_outlier = self._rng.random() < self.config.outlier_prob
+        direction = self._rng.uniform(-math.pi, math.pi)
+        if not self.in_view(pose.position_m):
+            self.stats.out_of_view += 1
+            return
+        if dropped:
+            self.stats.dropped += 1
+            return
+        z = np.empty(MEAS_DIM)
+        z[MEAS_POS] = pose.position_m + noise[MEAS_POS]
+        z[MEAS_YAW] = wrap_angle(pose.yaw_rad + noise[MEAS_YAW])
+        if is_outlier:
+            self.stats.outliers_injected += 1
+            z[0] += self.config.outlier_m * math.cos(direction)
+            z[1] += self.config.outlier_m * math.sin(direction)
+        self._pending.append(Measurement(t, t + self.config.latency_s, z, is_outlier))

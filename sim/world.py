@@ -1,0 +1,165 @@
+"""The MuJoCo world: load the scene, drive the rotors, step, and read the quad and car state by name."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from control.airframe import Airframe
+from sim.paths import SCENE_XML
+from sim.transforms import FloatArray, quat_to_rpy, yaw_to_quat
+
+QUAD_BODY = "quad"
+QUAD_JOINT = "quad_root"
+CAR_BODY = "car"
+CAMERA = "quad_down"
+ROTOR_ACTUATORS = ("thrust_front_left", "thrust_front_right", "thrust_rear_right", "thrust_rear_left")
+
+
+@dataclass(frozen=True, eq=False)
+class QuadState:
+    """The quadrotor's rigid-body state.
+
+    Attributes:
+        position_m: (3,) body origin (= centre of mass) in the world frame.
+        velocity_mps: (3,) linear velocity in the world frame.
+        quat_wxyz: (4,) orientation, body to world.
+        rpy_rad: (3,) roll, pitch, yaw (ZYX Euler) of ``quat_wxyz``.
+        body_rates_rps: (3,) angular velocity in the body frame (p, q, r).
+    """
+
+    position_m: FloatArray
+    velocity_mps: FloatArray
+    quat_wxyz: FloatArray
+    rpy_rad: FloatArray
+    body_rates_rps: FloatArray
+
+    def is_finite(self) -> bool:
+        return bool(
+            np.all(np.isfinite(self.position_m))
+            and np.all(np.isfinite(self.velocity_mps))
+            and np.all(np.isfinite(self.quat_wxyz))
+            and np.all(np.isfinite(self.body_rates_rps))
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class CarPose:
+    """The car's pose as MuJoCo holds it: (3,) origin position in the world frame and heading (rad)."""
+
+    position_m: FloatArray
+    yaw_rad: float
+
+
+def load_model(physics_hz: int, scene: Path = SCENE_XML) -> mujoco.MjModel:
+    """Compile the scene with ``timestep = 1 / physics_hz``."""
+    spec = mujoco.MjSpec.from_file(str(scene))
+    spec.option.timestep = 1.0 / physics_hz
+    return spec.compile()
+
+
+def read_airframe(model: mujoco.MjModel) -> Airframe:
+    """The controller's view of the quadrotor, read from the compiled model by name."""
+    body = model.body(QUAD_BODY)
+    positions, yaw_coeffs, lows, highs = [], [], [], []
+    for name in ROTOR_ACTUATORS:
+        act = model.actuator(name)
+        site = model.site(int(act.trnid[0]))
+        if site.bodyid[0] != body.id:
+            raise ValueError(f"actuator {name} is not on body {QUAD_BODY}")
+        gear = act.gear
+        if not np.allclose(gear[:3], [0.0, 0.0, 1.0]) or not np.allclose(site.quat, [1, 0, 0, 0]):
+            raise ValueError(f"actuator {name}: expected unit thrust along an unrotated site z axis")
+        positions.append(site.pos - body.ipos)
+        yaw_coeffs.append(gear[5])
+        lows.append(act.ctrlrange[0])
+        highs.append(act.ctrlrange[1])
+    return Airframe(
+        mass_kg=float(model.body_subtreemass[body.id]),
+        inertia_kgm2=np.array(body.inertia, dtype=float),
+        rotor_positions_m=np.array(positions, dtype=float),
+        rotor_yaw_coeffs_m=np.array(yaw_coeffs, dtype=float),
+        thrust_min_n=np.array(lows, dtype=float),
+        thrust_max_n=np.array(highs, dtype=float),
+        gravity_mps2=float(-model.opt.gravity[2]),
+        rotor_names=ROTOR_ACTUATORS,
+    )
+
+
+class World:
+    """One MuJoCo model and data: the quadrotor (free body, four rotor motors) and the mocap car."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self._qpos = model.joint(QUAD_JOINT).qposadr[0]
+        self._qvel = model.joint(QUAD_JOINT).dofadr[0]
+        self._actuators = np.array([model.actuator(n).id for n in ROTOR_ACTUATORS])
+        self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
+        self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
+        self._car_mocap = model.body(CAR_BODY).mocapid[0]
+        self._camera = model.camera(CAMERA).id
+        self.reset_to_keyframe("hover")
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def reset_to_keyframe(self, name: str) -> None:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(name).id)
+        mujoco.mj_forward(self.model, self.data)
+
+    def set_quad_pose(self, position_m: FloatArray, quat_wxyz: FloatArray) -> None:
+        """Place the quad at rest at a pose (used at the start of a run)."""
+        self.data.qpos[self._qpos : self._qpos + 3] = position_m
+        self.data.qpos[self._qpos + 3 : self._qpos + 7] = quat_wxyz
+        self.data.qvel[self._qvel : self._qvel + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def set_rotor_thrusts(self, thrusts_n: FloatArray) -> FloatArray:
+        """Apply rotor thrusts (N), clipped to each actuator's ctrlrange; returns what was applied.
+
+        A non-finite thrust is never sent: it raises ``ValueError``.
+        """
+        thrusts = np.asarray(thrusts_n, dtype=float)
+        if thrusts.shape != (4,) or not np.all(np.isfinite(thrusts)):
+            raise ValueError(f"rotor thrusts must be 4 finite numbers, got {thrusts!r}")
+        applied = np.clip(thrusts, self._ctrl_low, self._ctrl_high)
+        self.data.ctrl[self._actuators] = applied
+        return applied
+
+    def set_car_pose(self, position_m: FloatArray, yaw_rad: float) -> None:
+        self.data.mocap_pos[self._car_mocap] = position_m
+        self.data.mocap_quat[self._car_mocap] = yaw_to_quat(yaw_rad)
+
+    def step(self) -> None:
+        mujoco.mj_step(self.model, self.data)
+
+    def quad_state(self) -> QuadState:
+        qpos = self.data.qpos[self._qpos : self._qpos + 7]
+        qvel = self.data.qvel[self._qvel : self._qvel + 6]
+        quat = qpos[3:7].copy()
+        return QuadState(
+            position_m=qpos[0:3].copy(),
+            velocity_mps=qvel[0:3].copy(),
+            quat_wxyz=quat,
+            rpy_rad=quat_to_rpy(quat),
+            body_rates_rps=qvel[3:6].copy(),
+        )
+
+    def car_pose(self) -> CarPose:
+        """The car's pose from MuJoCo's data (its mocap pose)."""
+        quat = self.data.mocap_quat[self._car_mocap]
+        return CarPose(position_m=self.data.mocap_pos[self._car_mocap].copy(), yaw_rad=float(quat_to_rpy(quat)[2]))
+
+    def camera_pose(self) -> tuple[FloatArray, FloatArray]:
+        """The downward camera's world position and its optical axis (unit vector it looks along)."""
+        xmat = self.data.cam_xmat[self._camera].reshape(3, 3)
+        return self.data.cam_xpos[self._camera].copy(), -xmat[:, 2].copy()
