@@ -1,0 +1,157 @@
+"""Predictors of the car's future trajectory for the MPC's reference.
+
+- ``PolynomialPredictor``: the paper's regularized polynomial fit (eq. 12) to the last EKF positions,
+  solved in closed form per axis.
+- ``ModelPredictor``: the estimator's own noise-free extrapolation (constant velocity or constant turn).
+
+Both return a ``Prediction`` for an array of future times; the polynomial one falls back to the model
+extrapolation when its window cannot support a fit, and says so in ``Prediction.source``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+
+from estimation.estimator import CarEstimate, CarEstimator
+from estimation.models import FloatArray, extrapolate
+
+Source = Literal["polynomial", "model"]
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """Predicted car trajectory at ``times`` (N,) seconds from now: positions (N, 3) and velocities (N, 3) in
+    the world frame, headings (N,) in rad (continuous, not wrapped), and which method produced it."""
+
+    times: FloatArray
+    positions: FloatArray
+    velocities: FloatArray
+    yaw: FloatArray
+    source: Source
+
+
+class Predictor(Protocol):
+    def observe(self, estimate: CarEstimate) -> None: ...
+
+    def predict(self, times: FloatArray) -> Prediction: ...
+
+
+class ModelPredictor:
+    """Extrapolates the estimator's current state with its own motion model."""
+
+    def __init__(self, estimator: CarEstimator) -> None:
+        self._estimator = estimator
+        self._last: CarEstimate | None = None
+
+    def observe(self, estimate: CarEstimate) -> None:
+        self._last = estimate
+
+    def predict(self, times: FloatArray) -> Prediction:
+        if self._last is None:
+            raise RuntimeError("no estimate observed yet")
+        pos, vel, yaw = extrapolate(self._last.x, times)
+        return Prediction(np.asarray(times, dtype=float), pos, vel, yaw, "model")
+
+
+def regularization_gram(order: int, r: int, t0: float, t1: float) -> FloatArray:
+    """Omega with Omega[i, j] = integral over [t0, t1] of (d^r t^i / dt^r)(d^r t^j / dt^r) dt, exactly."""
+    omega = np.zeros((order + 1, order + 1))
+    for i in range(r, order + 1):
+        ci = math.perm(i, r)
+        for j in range(r, order + 1):
+            cj = math.perm(j, r)
+            p = i + j - 2 * r + 1
+            omega[i, j] = ci * cj * (t1**p - t0**p) / p
+    return omega
+
+
+def fit_regularized_polynomial(
+    t: FloatArray, p: FloatArray, order: int, lam: float, r: int = 2, weight: float | None = None
+) -> FloatArray:
+    """Closed-form solution of eq. 12 for data ``p`` of shape (L,) or (L, k) at times ``t`` (L,).
+
+    Minimizes ``sum_i |P(t_i) - p_i|^2 + weight * lam * integral_{t_0}^{t_L} |P^(r)(t)|^2 dt`` with
+    ``weight = L`` (the number of samples, as in the paper) unless given. The polynomial is in the time
+    variable as given: callers shift and scale time (see ``PolynomialPredictor``). Returns coefficients
+    ``c`` (order + 1,) or (order + 1, k), lowest power first.
+    """
+    t = np.asarray(t, dtype=float)
+    vander = np.vander(t, order + 1, increasing=True)
+    w = float(len(t)) if weight is None else weight
+    gram = vander.T @ vander + w * lam * regularization_gram(order, r, float(t.min()), float(t.max()))
+    return np.linalg.solve(gram, vander.T @ np.asarray(p, dtype=float))
+
+
+class PolynomialPredictor:
+    """The paper's eq. 12 fitted to the EKF positions of the last ``window_s`` seconds.
+
+    Time is shifted to "now" and scaled by the window length, so the normal equations stay well
+    conditioned for any window; the penalty is transformed with the scaling so ``lam`` keeps its meaning in
+    physical time (``integral |P^(r)(t)|^2 dt = T^(1-2r) integral |d^r P / d tau^r|^2 d tau``).
+
+    Attributes:
+        order: polynomial order n.
+        window_s: length of the fitted history.
+        lam: the regularization constant lambda (>= 0), in physical time units.
+        r: the penalized derivative (2: acceleration, the paper's choice).
+    """
+
+    def __init__(
+        self,
+        estimator: CarEstimator,
+        order: int = 2,
+        window_s: float = 1.0,
+        lam: float = 1.0e-3,
+        r: int = 2,
+    ) -> None:
+        if order < 0 or r < 0 or lam < 0 or window_s <= 0:
+            raise ValueError("order, r, lam must be >= 0 and window_s > 0")
+        self.order, self.window_s, self.lam, self.r = order, window_s, lam, r
+        self._fallback = ModelPredictor(estimator)
+        n = max(order + 2, math.ceil(window_s / estimator.dt) + 1)
+        self._t: deque[float] = deque(maxlen=n)
+        self._p: deque[FloatArray] = deque(maxlen=n)
+        self._yaw_now = 0.0
+
+    def observe(self, estimate: CarEstimate) -> None:
+        self._fallback.observe(estimate)
+        self._t.append(estimate.t)
+        self._p.append(estimate.position)
+        self._yaw_now = estimate.yaw
+
+    def coefficients(self) -> tuple[FloatArray, float, float] | None:
+        """(coefficients (n+1, 3) in scaled time tau = (t - t_now) / T, t_now, T), or ``None`` if degenerate."""
+        if len(self._t) < self.order + 1:
+            return None
+        t = np.fromiter(self._t, dtype=float)
+        t_now = t[-1]
+        span = t_now - t[0]
+        if span <= 1e-9:
+            return None
+        tau = (t - t_now) / span
+        lam_scaled = self.lam * span ** (1 - 2 * self.r)
+        return fit_regularized_polynomial(tau, np.array(self._p), self.order, lam_scaled, self.r), t_now, span
+
+    def predict(self, times: FloatArray) -> Prediction:
+        times = np.asarray(times, dtype=float)
+        fit = self.coefficients()
+        if fit is None:
+            return self._fallback.predict(times)
+        coef, _, span = fit
+        tau = times / span
+        vander = np.vander(tau, self.order + 1, increasing=True)
+        powers = np.arange(self.order + 1)
+        dvander = np.zeros_like(vander)
+        dvander[:, 1:] = vander[:, :-1] * powers[1:]
+        pos = vander @ coef
+        vel = dvander @ coef / span
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        heading = np.where(speed > 0.05, np.arctan2(vel[:, 1], vel[:, 0]), self._yaw_now)
+        yaw = np.unwrap(heading)  # continuous along the horizon, starting nearest the current heading
+        yaw += 2 * math.pi * round((self._yaw_now - yaw[0]) / (2 * math.pi)) if yaw.size else 0.0
+        return Prediction(times, pos, vel, yaw, "polynomial")
