@@ -1,0 +1,95 @@
+"""The quadrotor's hover linearization (paper eqs. 14-21), written for MuJoCo's z-up world frame.
+
+State (12,): ``[x y z | vx vy vz | roll pitch yaw | p q r]``, read through the named slices below: world
+position and velocity, ZYX Euler angles, body angular rates (equal to the Euler rates at hover).
+Input (4,): ``[Fz, tau_x, tau_y, tau_z]``, total thrust along body +z and body torques.
+
+Conversion from the paper's NED (eq. 14): there z points down, gravity is +g and thrust -Fz/m. Here z points
+up and the body frame is x forward, y left, z up, so with R = Rz(yaw) Ry(pitch) Rx(roll),
+
+    a = (Fz / m) R e_z - g e_z,
+
+whose first-order expansion at hover (roll = pitch = 0, Fz = m g, any yaw psi) is
+
+    ax = g (pitch cos psi + roll sin psi),  ay = g (pitch sin psi - roll cos psi),  az = dFz / m,
+    dp/dt = tau_x / Ix,  dq/dt = tau_y / Iy,  dr/dt = tau_z / Iz
+
+(the gyroscopic products of eq. 14 vanish at hover). Discretization is exact zero-order hold (eq. 21).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from control.airframe import Airframe, FloatArray
+
+STATE_DIM = 12
+INPUT_DIM = 4
+POS = slice(0, 3)
+VEL = slice(3, 6)
+ATT = slice(6, 9)
+RATE = slice(9, 12)
+ROLL, PITCH, YAW = 6, 7, 8
+Z = 2
+THRUST = 0
+TORQUE = slice(1, 4)
+
+
+def state_vector(position: FloatArray, velocity: FloatArray, rpy: FloatArray, body_rates: FloatArray) -> FloatArray:
+    x = np.empty(STATE_DIM)
+    x[POS], x[VEL], x[ATT], x[RATE] = position, velocity, rpy, body_rates
+    return x
+
+
+def hover_continuous(airframe: Airframe, yaw: float) -> tuple[FloatArray, FloatArray]:
+    """Continuous-time (A_c, B_c) of eq. 20 at hover with heading ``yaw``."""
+    g = airframe.gravity_mps2
+    c, s = math.cos(yaw), math.sin(yaw)
+    a = np.zeros((STATE_DIM, STATE_DIM))
+    a[POS, VEL] = np.eye(3)
+    a[ATT, RATE] = np.eye(3)
+    a[3, ROLL], a[3, PITCH] = g * s, g * c
+    a[4, ROLL], a[4, PITCH] = -g * c, g * s
+    b = np.zeros((STATE_DIM, INPUT_DIM))
+    b[5, THRUST] = 1.0 / airframe.mass_kg
+    b[RATE, TORQUE] = np.diag(1.0 / airframe.inertia_kgm2)
+    return a, b
+
+
+def discretize(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
+    """Exact zero-order-hold discretization via the matrix exponential of [[A, B], [0, 0]] dt."""
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a
+    block[:n, n:] = b
+    e = expm(block * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+@dataclass(frozen=True, eq=False)
+class HoverModel:
+    """x~(k+1) = A x~(k) + B u~(k) about hover at heading ``yaw``, with x~ = x - x_bar and u~ = u - u_bar.
+
+    ``x_bar`` is zero except its yaw (position does not enter the dynamics), ``u_bar = [m g, 0, 0, 0]``.
+    """
+
+    a: FloatArray
+    b: FloatArray
+    dt: float
+    yaw: float
+    hover_input: FloatArray
+
+    @classmethod
+    def at(cls, airframe: Airframe, yaw: float, dt: float) -> HoverModel:
+        a, b = discretize(*hover_continuous(airframe, yaw), dt)
+        return cls(a, b, dt, yaw, np.array([airframe.weight_n, 0.0, 0.0, 0.0]))
+
+    def deviation(self, x: FloatArray) -> FloatArray:
+        """x~ of a full state: its yaw relative to the linearization heading, wrapped to (-pi, pi]."""
+        d = np.array(x, dtype=float)
+        d[YAW] = math.remainder(d[YAW] - self.yaw, 2.0 * math.pi)
+        return d

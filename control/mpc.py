@@ -1,0 +1,426 @@
+"""``LinearMPC``: the paper's condensed linear MPC (eqs. 23-29) on OSQP.
+
+Decision vector (one OSQP variable vector, the layout used everywhere below):
+
+    z = [ u~(0) ... u~(M-1) | s_tilt(1..P)  s_floor(1..P)  s_ceiling(1..P)  (s_speed(1..P)) ]
+         4 M input deviations from hover   one slack per softened constraint family and step (>= 0)
+
+Inputs after the control horizon M are held at the hover input (u~ = 0). Predictions over P steps are
+condensed (eq. 24): X~ = Phi x~(0) + Gamma U. The cost (eq. 28) weighs position, velocity and yaw errors
+against the reference and the input deviations; the slacks carry an exact (linear) penalty and a small
+quadratic term. Constraints (eq. 29), one row each:
+
+    rotor thrusts  T_min <= Alloc^-1 (u_bar + u~(k)) <= T_max        k < M         hard
+    tilt           |roll(k)|, |pitch(k)| <= limit + s_tilt(k)       k = 1..P       soft
+    floor          z(k) + s_floor(k) >= floor(k)                    k = 1..P       soft
+    ceiling        z(k) - s_ceiling(k) <= ceiling                   k = 1..P       soft
+    speed          |v_i(k)| <= limit + s_speed(k)                   k = 1..P       soft, optional
+    slacks         s >= 0
+
+OSQP is set up once with a fixed sparsity; each solve updates q, l, u, and Px/Ax only when the model is
+relinearized about a new heading.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from control.airframe import Airframe, FloatArray
+from control.allocation import Allocator
+from control.model import INPUT_DIM, PITCH, POS, ROLL, STATE_DIM, VEL, YAW, HoverModel, Z
+
+OUTPUTS = np.r_[POS.start : POS.stop, VEL.start : VEL.stop, YAW]  # tracked components of the state
+NOUT = OUTPUTS.size
+
+
+@dataclass(frozen=True)
+class OSQPSettings:
+    """The solver settings that matter here (see the benchmark ``benchmarks/mpc_solve.py``)."""
+
+    eps_abs: float = 1e-3
+    eps_rel: float = 1e-3
+    max_iter: int = 1000
+    check_termination: int = 5
+    adaptive_rho: bool = True
+    adaptive_rho_interval: int = 25
+    rho: float = 0.1
+    scaling: int = 10
+    alpha: float = 1.6
+    sigma: float = 1e-6
+    polishing: bool = False
+    warm_starting: bool = True
+    shift_warm_start: bool = True
+    time_limit_s: float | None = None  # None: no limit
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """Horizons, weights and limits of the MPC.
+
+    Attributes:
+        horizon: prediction horizon P (steps of the control period).
+        control_horizon: control horizon M < P; inputs after it are held at hover.
+        position_weight, velocity_weight: (3,) weights on the world-frame position and velocity errors.
+        yaw_weight: weight on the heading error (rad).
+        input_weight: (4,) weights on the deviations [dFz (N), tau_x, tau_y, tau_z (N m)] from hover.
+        tilt_limit_deg: bound on |roll| and |pitch| (soft).
+        ceiling_m: highest allowed altitude (soft).
+        speed_limit_mps: optional bound on each world velocity component (soft).
+        slack_penalty: linear (exact-penalty) cost per unit of slack, per family [tilt, floor, ceiling,
+            speed]; large enough that a feasible plan never uses a slack.
+        slack_quadratic: the small quadratic term on the slacks that keeps the QP strictly convex.
+        relinearize_deg: relinearize about the current heading when it drifts this far from the model's.
+    """
+
+    horizon: int = 30
+    control_horizon: int = 10
+    position_weight: tuple[float, float, float] = (60.0, 60.0, 60.0)
+    velocity_weight: tuple[float, float, float] = (8.0, 8.0, 8.0)
+    yaw_weight: float = 2.0
+    input_weight: tuple[float, float, float, float] = (0.02, 20.0, 20.0, 20.0)
+    tilt_limit_deg: float = 25.0
+    ceiling_m: float = 20.0
+    speed_limit_mps: float | None = None
+    slack_penalty: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    slack_quadratic: float = 10.0
+    relinearize_deg: float = 10.0
+    normalize_cost: bool = True
+    osqp: OSQPSettings = field(default_factory=OSQPSettings)
+
+    def __post_init__(self) -> None:
+        if not 0 < self.control_horizon <= self.horizon:
+            raise ValueError("need 0 < control_horizon <= horizon")
+        if self.tilt_limit_deg <= 0 or self.tilt_limit_deg >= 90:
+            raise ValueError("tilt_limit_deg must be in (0, 90)")
+
+
+@dataclass(frozen=True, eq=False)
+class Reference:
+    """What the MPC tracks at the P future control instants k = 1..P: world positions (P, 3), velocities
+    (P, 3), headings (P,) in rad (any branch: they are unwrapped next to the current heading), and the
+    altitude floor (P,) below which the quad must not go."""
+
+    positions: FloatArray
+    velocities: FloatArray
+    yaw: FloatArray
+    floor_m: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class MPCResult:
+    """One solve: the wrench [Fz, tau] (4,) and rotor thrusts (4,) to apply, the predicted states (P, 12),
+    OSQP's status, whether it solved, the iterations, the wall time (including building q/l/u) and, when
+    the solve failed, which fallback was used (``plan`` or ``hover``)."""
+
+    wrench: FloatArray
+    thrusts: FloatArray
+    predicted: FloatArray
+    status: str
+    solved: bool
+    iterations: int
+    solve_time_s: float
+    fallback: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class _Condensed:
+    """The condensed matrices of one linearization (shapes for P steps, M inputs, z = [U | s])."""
+
+    phi: FloatArray  # (12 P, 12)
+    gamma: FloatArray  # (12 P, 4 M)
+    hessian: FloatArray  # (n_z, n_z), OSQP's P
+    q_gain_x: FloatArray  # (4 M, 12)
+    q_gain_r: FloatArray  # (4 M, 7 P)
+    constraints: FloatArray  # (rows, n_z), OSQP's A
+
+
+class LinearMPC:
+    """The receding-horizon controller. ``solve(x, reference)`` once per control step."""
+
+    def __init__(self, airframe: Airframe, config: MPCConfig, dt: float) -> None:
+        self.airframe = airframe
+        self.config = config
+        self.dt = dt
+        self.allocator = Allocator(airframe)
+        self.P, self.M = config.horizon, config.control_horizon
+        self.n_u = INPUT_DIM * self.M
+        self._speed = config.speed_limit_mps is not None
+        self.n_families = 4 if self._speed else 3  # tilt, floor, ceiling, (speed)
+        self.n_slack = self.n_families * self.P  # one slack per family and step k = 1..P
+        self.n_z = self.n_u + self.n_slack
+        self._tilt = math.radians(config.tilt_limit_deg)
+        self._q_out = np.tile(
+            np.r_[config.position_weight, config.velocity_weight, config.yaw_weight], self.P
+        )  # (NOUT P,)
+        self._r_in = np.tile(np.asarray(config.input_weight, dtype=float), self.M)
+        self._slack_linear = np.repeat(np.asarray(config.slack_penalty[: self.n_families], dtype=float), self.P)
+        # The tracking cost is normalized so a 1 m position error held over the horizon costs about 1: the
+        # constraint duals are then O(1)-O(100) and an exact slack penalty of modest size is exact, which is
+        # what ADMM converges on quickly (a penalty of 1e4 in raw units needs hundreds of iterations).
+        self._cost_scale = 1.0 / (self.P * max(config.position_weight)) if config.normalize_cost else 1.0
+        self._hover_thrusts = self.allocator.wrench_to_thrusts(self.allocator.hover_wrench)
+        self.not_solved = 0
+        self.solves = 0
+        self._plan: FloatArray | None = None  # last solved U (4M,), for warm start and fallback
+        self._z_prev: FloatArray | None = None
+        per_step = lambda idx: np.arange(self.P) * STATE_DIM + idx  # noqa: E731  (state idx at k = 1..P)
+        self._att_rows = np.r_[per_step(ROLL), per_step(PITCH)]
+        self._z_rows = per_step(Z)
+        self._vel_rows = np.r_[per_step(VEL.start), per_step(VEL.start + 1), per_step(VEL.start + 2)]
+        self._build(HoverModel.at(airframe, 0.0, dt))
+        self._setup_osqp()
+
+    # -- matrices ---------------------------------------------------------------------------------------
+    def _build(self, model: HoverModel) -> None:
+        self.model = model
+        self._m = self._condense(model)
+
+    def _condense(self, model: HoverModel) -> _Condensed:
+        """Condensed prediction matrices and everything derived from them, for one linearization."""
+        P, M, n = self.P, self.M, STATE_DIM
+        powers = [np.eye(n)]
+        for _ in range(P):
+            powers.append(model.a @ powers[-1])
+        phi = np.vstack(powers[1:])  # (12 P, 12): rows of A^k, k = 1..P
+        gamma = np.zeros((n * P, self.n_u))  # (12 P, 4 M): block (k, j) = A^(k-1-j) B for j < min(k, M)
+        for k in range(1, P + 1):
+            for j in range(min(k, M)):
+                gamma[(k - 1) * n : k * n, j * INPUT_DIM : (j + 1) * INPUT_DIM] = powers[k - 1 - j] @ model.b
+        out_rows = (np.arange(P)[:, None] * n + OUTPUTS[None, :]).ravel()
+        gamma_y = gamma[out_rows]
+        qg = gamma_y.T * (self._q_out * self._cost_scale)  # Gamma_y^T Q, normalized
+        hessian = np.zeros((self.n_z, self.n_z))
+        hessian[: self.n_u, : self.n_u] = 2.0 * (qg @ gamma_y + np.diag(self._r_in * self._cost_scale))
+        hessian[self.n_u :, self.n_u :] = 2.0 * self.config.slack_quadratic * np.eye(self.n_slack)
+        return _Condensed(
+            phi=phi,
+            gamma=gamma,
+            hessian=hessian,
+            q_gain_x=2.0 * qg @ phi[out_rows],  # q_u = q_gain_x x~ - q_gain_r r
+            q_gain_r=2.0 * qg,
+            constraints=self._assemble_constraints(gamma),
+        )
+
+    def _assemble_constraints(self, gamma: FloatArray) -> FloatArray:
+        blocks = []
+        # rotor thrusts: Alloc^-1 applied to each of the M inputs
+        rotor = np.kron(np.eye(self.M), self.allocator.inverse)
+        blocks.append(np.hstack([rotor, np.zeros((self.n_u, self.n_slack))]))
+
+        def soft(state_rows: np.ndarray, family: int, sign: float) -> np.ndarray:
+            # state_rows come in blocks of P (k = 1..P); row i uses the slack of its family at step i mod P
+            s = np.zeros((state_rows.size, self.n_slack))
+            s[np.arange(state_rows.size), family * self.P + np.arange(state_rows.size) % self.P] = sign
+            return np.hstack([gamma[state_rows], s])
+
+        blocks += [soft(self._att_rows, 0, -1.0), soft(self._att_rows, 0, +1.0)]  # <= lim + s, >= -lim - s
+        blocks += [soft(self._z_rows, 1, +1.0), soft(self._z_rows, 2, -1.0)]  # floor, ceiling
+        if self._speed:
+            blocks += [soft(self._vel_rows, 3, -1.0), soft(self._vel_rows, 3, +1.0)]
+        blocks.append(np.hstack([np.zeros((self.n_slack, self.n_u)), np.eye(self.n_slack)]))  # s >= 0
+        return np.vstack(blocks)
+
+    # -- OSQP -------------------------------------------------------------------------------------------
+    def _scaled(self, m: _Condensed) -> tuple[FloatArray, FloatArray]:
+        """OSQP's P and A for the scaled variable v = z / d (Jacobi scaling of the Hessian's diagonal)."""
+        d = self._d
+        return m.hessian * np.outer(d, d), m.constraints * d
+
+    def _setup_osqp(self) -> None:
+        # Variables are scaled so the Hessian has a unit diagonal: thrust and torque deviations differ by
+        # orders of magnitude in their effect, and ADMM converges far faster on the equilibrated problem.
+        self._d = 1.0 / np.sqrt(np.diag(self._m.hessian))
+        # A fixed sparsity pattern: the union of the structural nonzeros at this and a generic heading, so a
+        # relinearization never needs an entry the pattern lacks.
+        generic = self._condense(HoverModel.at(self.airframe, 0.7, self.dt))
+        a_mask = (self._m.constraints != 0) | (generic.constraints != 0)
+        p_mask = np.triu((self._m.hessian != 0) | (generic.hessian != 0))
+        self._a_idx = self._pattern(a_mask)
+        self._p_idx = self._pattern(p_mask)
+        p_scaled, a_scaled = self._scaled(self._m)
+        a_csc = self._csc(a_scaled, a_mask, self._a_idx)
+        p_csc = self._csc(p_scaled, p_mask, self._p_idx)
+        n_att, n_z = self._att_rows.size, self._z_rows.size
+        self._slice_att_hi = slice(self.n_u, self.n_u + n_att)
+        self._slice_att_lo = slice(self._slice_att_hi.stop, self._slice_att_hi.stop + n_att)
+        self._slice_floor = slice(self._slice_att_lo.stop, self._slice_att_lo.stop + n_z)
+        self._slice_ceil = slice(self._slice_floor.stop, self._slice_floor.stop + n_z)
+        end = self._slice_ceil.stop
+        if self._speed:
+            n_v = self._vel_rows.size
+            self._slice_vel_hi = slice(end, end + n_v)
+            self._slice_vel_lo = slice(end + n_v, end + 2 * n_v)
+            end += 2 * n_v
+        n_rows = end + self.n_slack
+        self._l = np.full(n_rows, -np.inf)
+        self._u = np.full(n_rows, np.inf)
+        hover_t = self._hover_thrusts
+        self._l[: self.n_u] = np.tile(self.airframe.thrust_min_n - hover_t, self.M)
+        self._u[: self.n_u] = np.tile(self.airframe.thrust_max_n - hover_t, self.M)
+        self._l[end:] = 0.0
+        self._shifted = np.zeros(self.n_z)
+        self._y_cold = np.zeros(n_rows)
+        self._y_cold[end:] = -self._slack_linear
+        s = self.config.osqp
+        self._solver = osqp.OSQP()
+        x_rep = np.zeros(STATE_DIM)
+        x_rep[POS] = (-1.0, -1.0, -1.0)  # a representative 1 m error, so OSQP scales the cost sensibly
+        q0, lo0, up0 = self._vectors(x_rep, self._hover_reference(np.zeros(3)))
+        self._solver.setup(
+            p_csc,
+            q0 * self._d,
+            a_csc,
+            lo0,
+            up0,
+            verbose=False,
+            eps_abs=s.eps_abs,
+            eps_rel=s.eps_rel,
+            max_iter=s.max_iter,
+            check_termination=s.check_termination,
+            adaptive_rho=s.adaptive_rho,
+            adaptive_rho_interval=s.adaptive_rho_interval,
+            rho=s.rho,
+            scaling=s.scaling,
+            alpha=s.alpha,
+            sigma=s.sigma,
+            polishing=s.polishing,
+            warm_starting=s.warm_starting,
+            **({"time_limit": s.time_limit_s} if s.time_limit_s else {}),
+        )
+
+    @staticmethod
+    def _pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the pattern's entries in CSC order (column-major)."""
+        cols, rows = np.nonzero(mask.T)
+        return rows, cols
+
+    @staticmethod
+    def _csc(dense: FloatArray, mask: np.ndarray, idx: tuple[np.ndarray, np.ndarray]) -> sp.csc_matrix:
+        rows, cols = idx
+        indptr = np.r_[0, np.cumsum(mask.sum(axis=0))]
+        return sp.csc_matrix((dense[rows, cols], rows, indptr), shape=dense.shape)
+
+    def _hover_reference(self, position: FloatArray) -> Reference:
+        P = self.P
+        return Reference(np.tile(position, (P, 1)), np.zeros((P, 3)), np.zeros(P), np.full(P, -np.inf))
+
+    def _relinearize(self, yaw: float) -> None:
+        self._build(HoverModel.at(self.airframe, yaw, self.dt))
+        p_scaled, a_scaled = self._scaled(self._m)
+        self._solver.update(Px=p_scaled[self._p_idx], Ax=a_scaled[self._a_idx])
+
+    # -- per step ---------------------------------------------------------------------------------------
+    def _vectors(self, x_dev: FloatArray, ref: Reference) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """q, l, u for deviation state ``x_dev`` and ``ref`` (already relative to the model's heading)."""
+        r = np.empty((self.P, NOUT))
+        r[:, 0:3] = ref.positions
+        r[:, 3:6] = ref.velocities
+        r[:, 6] = ref.yaw
+        q = np.empty(self.n_z)
+        q[: self.n_u] = self._m.q_gain_x @ x_dev - self._m.q_gain_r @ r.ravel()
+        q[self.n_u :] = self._slack_linear
+        free = self._m.phi @ x_dev  # the unforced prediction (12 P,)
+        lower, upper = self._l, self._u
+        att = free[self._att_rows]
+        upper[self._slice_att_hi] = self._tilt - att
+        lower[self._slice_att_lo] = -self._tilt - att
+        zf = free[self._z_rows]
+        lower[self._slice_floor] = ref.floor_m - zf
+        upper[self._slice_ceil] = self.config.ceiling_m - zf
+        if self._speed:
+            assert self.config.speed_limit_mps is not None
+            v = free[self._vel_rows]
+            upper[self._slice_vel_hi] = self.config.speed_limit_mps - v
+            lower[self._slice_vel_lo] = -self.config.speed_limit_mps - v
+        return q, lower, upper
+
+    def _prepare(self, x: FloatArray, reference: Reference) -> tuple[FloatArray, Reference]:
+        """Relinearize if needed; deviation state and a reference with headings next to the current one."""
+        yaw = float(x[YAW])
+        if abs(math.remainder(yaw - self.model.yaw, 2 * math.pi)) > math.radians(self.config.relinearize_deg):
+            self._relinearize(yaw)
+        x_dev = self.model.deviation(x)
+        # each reference heading on the branch nearest the current heading (a horizon never turns by pi),
+        # then relative to the model's heading
+        ref_yaw = x_dev[YAW] + (np.asarray(reference.yaw, dtype=float) - yaw + math.pi) % (2 * math.pi) - math.pi
+        ref = Reference(reference.positions, reference.velocities, ref_yaw, np.asarray(reference.floor_m, float))
+        return x_dev, ref
+
+    def solve(self, x: FloatArray, reference: Reference) -> MPCResult:
+        """One receding-horizon step from state ``x`` (12,)."""
+        t0 = time.perf_counter()
+        self.solves += 1
+        x = np.asarray(x, dtype=float)
+        if not (np.all(np.isfinite(x)) and _reference_finite(reference)):
+            return self._fallback(x, "non-finite input", 0, t0)
+        x_dev, ref = self._prepare(x, reference)
+        q, lower, upper = self._vectors(x_dev, ref)
+        self._solver.update(q=q * self._d, l=lower, u=upper)
+        if self._z_prev is not None and self.config.osqp.shift_warm_start:
+            shifted = self._shifted
+            shifted[: self.n_u - INPUT_DIM] = self._z_prev[INPUT_DIM : self.n_u]
+            shifted[self.n_u - INPUT_DIM : self.n_u] = 0.0
+            shifted[self.n_u :] = self._z_prev[self.n_u :]
+            self._solver.warm_start(x=shifted / self._d)
+        elif self._z_prev is None:
+            # Cold start: begin from hover with the slack rows' duals at their penalty (every soft constraint
+            # inactive). ADMM otherwise needs hundreds of iterations to grow a dual of the penalty's size.
+            self._solver.warm_start(x=np.zeros(self.n_z), y=self._y_cold)
+        res = self._solver.solve(raise_error=False)
+        status = str(res.info.status)
+        iters = int(res.info.iter)
+        if res.info.status_val != osqp.SolverStatus.OSQP_SOLVED or not np.all(np.isfinite(res.x)):
+            return self._fallback(x, status, iters, t0)
+        z = np.asarray(res.x, dtype=float) * self._d
+        self._z_prev = z
+        self._plan = z[: self.n_u].copy()
+        return self._result(x_dev, self._plan, status, True, iters, t0, None)
+
+    def _fallback(self, x: FloatArray, status: str, iters: int, t0: float) -> MPCResult:
+        """Not solved: the next input of the previous plan if there is one, else hover."""
+        self.not_solved += 1
+        self._z_prev = None
+        if self._plan is not None:
+            plan = np.r_[self._plan[INPUT_DIM:], np.zeros(INPUT_DIM)]
+            self._plan = plan if np.any(plan) else None
+            kind = "plan"
+        else:
+            plan = np.zeros(self.n_u)
+            kind = "hover"
+        x_dev = self.model.deviation(x) if np.all(np.isfinite(x)) else np.zeros(STATE_DIM)
+        return self._result(x_dev, plan, status, False, iters, t0, kind)
+
+    def _result(
+        self, x_dev: FloatArray, plan: FloatArray, status: str, solved: bool, iters: int, t0: float, fb: str | None
+    ) -> MPCResult:
+        wrench = self.allocator.hover_wrench + plan[:INPUT_DIM]
+        thrusts = np.clip(
+            self.allocator.wrench_to_thrusts(wrench), self.airframe.thrust_min_n, self.airframe.thrust_max_n
+        )
+        predicted = (self._m.phi @ x_dev + self._m.gamma @ plan).reshape(self.P, STATE_DIM)
+        predicted[:, YAW] += self.model.yaw
+        return MPCResult(wrench, thrusts, predicted, status, solved, iters, time.perf_counter() - t0, fb)
+
+    # -- reference solutions ----------------------------------------------------------------------------
+    def unconstrained(self, x: FloatArray, reference: Reference) -> FloatArray:
+        """The closed-form minimizer U (4M,) of the same cost without any constraint (H U = -q)."""
+        x_dev, ref = self._prepare(np.asarray(x, dtype=float), reference)
+        q, _, _ = self._vectors(x_dev, ref)
+        h = self._m.hessian[: self.n_u, : self.n_u]
+        return np.asarray(np.linalg.solve(h, -q[: self.n_u]), dtype=float)
+
+    @property
+    def hover_thrusts(self) -> FloatArray:
+        return self._hover_thrusts.copy()
+
+
+def _reference_finite(ref: Reference) -> bool:
+    return bool(
+        np.all(np.isfinite(ref.positions)) and np.all(np.isfinite(ref.velocities)) and np.all(np.isfinite(ref.yaw))
+    )

@@ -1,0 +1,205 @@
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from control.allocation import Allocator
+from control.model import ATT, PITCH, POS, RATE, ROLL, STATE_DIM, VEL, YAW, HoverModel, discretize, hover_continuous
+from control.mpc import LinearMPC, MPCConfig, OSQPSettings, Reference
+from sim.world import World, load_model, read_airframe
+
+DT = 0.02
+
+
+@pytest.fixture(scope="module")
+def airframe():
+    return read_airframe(load_model(500))
+
+
+def hover_state(position=(0.0, 0.0, 1.0), yaw: float = 0.0) -> np.ndarray:
+    x = np.zeros(STATE_DIM)
+    x[POS] = position
+    x[YAW] = yaw
+    return x
+
+
+def still_reference(mpc: LinearMPC, position, yaw: float = 0.0, floor: float = 0.3) -> Reference:
+    P = mpc.P
+    return Reference(np.tile(position, (P, 1)), np.zeros((P, 3)), np.full(P, yaw), np.full(P, floor))
+
+
+def test_allocation_round_trip(airframe) -> None:
+    alloc = Allocator(airframe)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        thrusts = rng.uniform(0, 6, 4)
+        np.testing.assert_allclose(alloc.wrench_to_thrusts(alloc.thrusts_to_wrench(thrusts)), thrusts)
+    np.testing.assert_allclose(alloc.wrench_to_thrusts(alloc.hover_wrench), airframe.weight_n / 4)
+
+
+def test_zoh_discretization_matches_integration(airframe) -> None:
+    a, b = hover_continuous(airframe, 0.3)
+    ad, bd = discretize(a, b, DT)
+    # integrate x' = A x + B u with a fine RK4 and constant u from x0
+    rng = np.random.default_rng(1)
+    x0, u = rng.normal(size=12), rng.normal(size=4)
+    x = x0.copy()
+    h = DT / 200
+    for _ in range(200):
+        k1 = a @ x + b @ u
+        k2 = a @ (x + h / 2 * k1) + b @ u
+        k3 = a @ (x + h / 2 * k2) + b @ u
+        k4 = a @ (x + h * k3) + b @ u
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    np.testing.assert_allclose(ad @ x0 + bd @ u, x, atol=1e-10)
+
+
+@pytest.mark.parametrize("yaw", [0.0, math.pi / 2, 2.5])
+def test_linear_model_matches_mujoco_transition_fd(airframe, yaw: float) -> None:
+    """The MPC's model is the plant's: compare with mjd_transitionFD at the hover keyframe.
+
+    MuJoCo's tangent state is [pos, rotation vector (body frame), linear velocity (world), angular velocity
+    (body)], its inputs the four rotor thrusts; ours is [pos, vel, roll pitch yaw, p q r] and the wrench. At
+    hover the body-frame rotation vector is (roll, pitch, yaw) to first order, whatever the heading.
+    """
+    from sim.transforms import yaw_to_quat
+
+    world = World(load_model(500))
+    model, data = world.model, world.data
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    world.set_quad_pose(np.array([0.0, 0.0, 1.0]), yaw_to_quat(yaw))
+    data.ctrl[:] = model.key("hover").ctrl
+    nv = model.nv
+    a_mj = np.zeros((2 * nv, 2 * nv))
+    b_mj = np.zeros((2 * nv, model.nu))
+    mujoco.mjd_transitionFD(model, data, 1e-6, True, a_mj, b_mj, None, None)
+    # reorder MuJoCo's [dpos, drot, vel, angvel] into ours [pos, vel, att, rate]
+    order = np.r_[0:3, 6:9, 3:6, 9:12]
+    a_mj = a_mj[np.ix_(order, order)]
+    b_mj = b_mj[order] @ np.linalg.inv(Allocator(airframe).matrix)  # per unit wrench
+    h = model.opt.timestep
+    ac, bc = hover_continuous(airframe, yaw)
+    # the first-order blocks, entry by entry: MuJoCo's step is I + A h and B h to first order in h
+    np.testing.assert_allclose(a_mj[VEL, ATT] / h, ac[VEL, ATT], atol=1e-3 * 9.81)  # tilt -> acceleration
+    np.testing.assert_allclose(a_mj[POS, VEL] / h, ac[POS, VEL], atol=1e-6)
+    np.testing.assert_allclose(a_mj[ATT, RATE] / h, ac[ATT, RATE], atol=1e-6)
+    np.testing.assert_allclose(b_mj[VEL] / h, bc[VEL], rtol=1e-4, atol=1e-6)  # thrust -> acceleration
+    np.testing.assert_allclose(b_mj[RATE] / h, bc[RATE], rtol=1e-4, atol=1e-4)  # torque -> angular accel
+    # and everywhere the exact ZOH model of one physics step agrees with MuJoCo's to second order in h
+    ad, bd = discretize(ac, bc, h)
+    np.testing.assert_allclose(a_mj, ad, atol=9.81 * h * h)
+    np.testing.assert_allclose(b_mj, bd, atol=np.abs(bc).max() * h * h)
+
+
+def test_relinearization_rotates_tilt_coupling(airframe) -> None:
+    a0, _ = hover_continuous(airframe, 0.0)
+    a90, _ = hover_continuous(airframe, math.pi / 2)
+    g = airframe.gravity_mps2
+    # at yaw 0: pitch accelerates +x, roll accelerates -y
+    assert a0[VEL.start, PITCH] == pytest.approx(g) and a0[VEL.start + 1, ROLL] == pytest.approx(-g)
+    # at yaw 90: the body x axis points to world +y: pitch accelerates +y, roll accelerates +x
+    assert a90[VEL.start + 1, PITCH] == pytest.approx(g) and a90[VEL.start, ROLL] == pytest.approx(g)
+    assert abs(a90[VEL.start, PITCH]) < 1e-12 and abs(a90[VEL.start + 1, ROLL]) < 1e-12
+    mpc = LinearMPC(airframe, MPCConfig(), DT)
+    mpc.solve(hover_state(yaw=math.pi / 2), still_reference(mpc, (0.0, 1.0, 1.0), yaw=math.pi / 2))
+    assert mpc.model.yaw == pytest.approx(math.pi / 2)
+    np.testing.assert_allclose(mpc.model.a, HoverModel.at(airframe, math.pi / 2, DT).a)
+
+
+def test_zero_error_gives_hover(airframe) -> None:
+    mpc = LinearMPC(airframe, MPCConfig(), DT)
+    res = mpc.solve(hover_state(), still_reference(mpc, (0.0, 0.0, 1.0)))
+    assert res.solved
+    np.testing.assert_allclose(res.wrench, [airframe.weight_n, 0, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(res.thrusts, airframe.weight_n / 4, atol=1e-3)
+
+
+def test_unconstrained_solution_matches_closed_form(airframe) -> None:
+    tight = OSQPSettings(eps_abs=1e-9, eps_rel=1e-9, max_iter=20000, polishing=True)
+    mpc = LinearMPC(airframe, MPCConfig(osqp=tight), DT)
+    x = hover_state((0.05, -0.03, 0.98), yaw=0.02)
+    x[VEL] = (0.05, 0.0, -0.02)
+    ref = still_reference(mpc, (0.0, 0.0, 1.0))
+    res = mpc.solve(x, ref)
+    assert res.solved
+    assert np.max(np.abs(res.predicted[:, ATT][:, :2])) < math.radians(5)  # far from every limit
+    u_closed = mpc.unconstrained(x, ref)
+    np.testing.assert_allclose(res.wrench - mpc.allocator.hover_wrench, u_closed[:4], rtol=1e-5, atol=1e-7)
+
+
+def simulate_linear(mpc: LinearMPC, x: np.ndarray, ref: Reference, steps: int):
+    """Closed loop on the MPC's own model; returns states (steps+1, 12) and results."""
+    xs, results = [x.copy()], []
+    for _ in range(steps):
+        res = mpc.solve(x, ref)
+        results.append(res)
+        x = mpc.model.a @ mpc.model.deviation(x) + mpc.model.b @ (res.wrench - mpc.allocator.hover_wrench)
+        x[YAW] += mpc.model.yaw
+        xs.append(x.copy())
+    return np.array(xs), results
+
+
+def test_aggressive_step_respects_rotor_limits_and_soft_constraints(airframe) -> None:
+    config = MPCConfig(tilt_limit_deg=20.0)
+    mpc = LinearMPC(airframe, config, DT)
+    xs, results = simulate_linear(mpc, hover_state((0.0, 0.0, 1.0)), still_reference(mpc, (5.0, 0.0, 1.0)), 300)
+    thrusts = np.array([r.thrusts for r in results])
+    raw = np.array([mpc.allocator.wrench_to_thrusts(r.wrench) for r in results])
+    assert all(r.solved for r in results)
+    assert np.all(thrusts >= airframe.thrust_min_n) and np.all(thrusts <= airframe.thrust_max_n)
+    assert np.all(raw >= airframe.thrust_min_n - 1e-2) and np.all(raw <= airframe.thrust_max_n + 1e-2)
+    tilt = np.degrees(np.abs(xs[:, ATT][:, :2]).max())
+    assert 15.0 < tilt < 20.5  # the limit is reached and held, within a small tolerance
+    assert np.linalg.norm(xs[-1, POS] - [5.0, 0.0, 1.0]) < 0.02
+
+
+def test_altitude_floor_holds(airframe) -> None:
+    mpc = LinearMPC(airframe, MPCConfig(), DT)
+    ref = still_reference(mpc, (0.0, 0.0, 0.0), floor=0.8)
+    xs, results = simulate_linear(mpc, hover_state((0.0, 0.0, 1.5)), ref, 200)
+    assert all(r.solved for r in results)
+    assert xs[:, 2].min() > 0.8 - 0.01
+    assert xs[-1, 2] == pytest.approx(0.8, abs=0.02)
+
+
+def test_speed_limit_holds(airframe) -> None:
+    mpc = LinearMPC(airframe, MPCConfig(speed_limit_mps=1.0), DT)
+    xs, results = simulate_linear(mpc, hover_state(), still_reference(mpc, (6.0, 0.0, 1.0)), 400)
+    assert all(r.solved for r in results)
+    assert np.abs(xs[:, VEL]).max() < 1.05
+    assert np.linalg.norm(xs[-1, POS] - [6.0, 0.0, 1.0]) < 0.05
+
+
+def test_linear_closed_loop_converges_from_two_meters(airframe) -> None:
+    mpc = LinearMPC(airframe, MPCConfig(), DT)
+    start = hover_state((-2.0 / math.sqrt(3), 2.0 / math.sqrt(3), 1.0 + 2.0 / math.sqrt(3)))
+    xs, _ = simulate_linear(mpc, start, still_reference(mpc, (0.0, 0.0, 1.0)), 250)
+    err = np.linalg.norm(xs[:, POS] - [0.0, 0.0, 1.0], axis=1)
+    assert err[0] == pytest.approx(2.0)
+    assert err[-1] < 0.01 and np.abs(xs[-1, VEL]).max() < 0.01
+    assert mpc.not_solved == 0
+
+
+def test_failed_solve_falls_back_never_nan(airframe) -> None:
+    config = MPCConfig()
+    mpc = LinearMPC(airframe, config, DT)
+    ref = still_reference(mpc, (1.0, 0.0, 1.0))
+    first = mpc.solve(hover_state(), ref)
+    assert first.solved
+    # poison the next solve: a single ADMM iteration cannot converge
+    mpc._solver.update_settings(max_iter=1)
+    res = mpc.solve(hover_state((0.01, 0, 1)), ref)
+    assert not res.solved and res.fallback == "plan" and mpc.not_solved == 1
+    assert np.all(np.isfinite(res.thrusts))
+    assert np.all(res.thrusts >= airframe.thrust_min_n) and np.all(res.thrusts <= airframe.thrust_max_n)
+    nan_state = hover_state()
+    nan_state[RATE] = np.nan
+    res = mpc.solve(nan_state, ref)
+    assert not res.solved and np.all(np.isfinite(res.thrusts))
+    fresh = LinearMPC(airframe, dataclasses.replace(config), DT)
+    fresh._solver.update_settings(max_iter=1)
+    res = fresh.solve(hover_state((3.0, 0, 1)), ref)
+    assert res.fallback == "hover"
+    np.testing.assert_allclose(res.thrusts, airframe.weight_n / 4)
