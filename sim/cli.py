@@ -1,23 +1,213 @@
-"""The ``quadtrack`` command line."""
+"""The ``quadtrack`` command line: ``run``, ``view``, ``schema``, ``check``, ``bench``.
+
+Exit codes: 0 the run is ok, 1 it ended in another status (diverged, interrupted) or a bench check failed,
+2 bad input (usage, unreadable or invalid scenario) with a one-line message and no traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import shutil
+import subprocess
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 from sim import __version__
+from sim.errors import ConfigError
+
+EXIT_OK, EXIT_STATUS, EXIT_INPUT = 0, 1, 2
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="quadtrack",
-        description="A simulated quadrotor tracks a moving ground vehicle: MuJoCo world, EKF + polynomial "
-        "prediction of the car, linear MPC on OSQP, Rerun recordings and a tracking-error benchmark.",
+        description="A simulated quadrotor tracks a moving ground vehicle: MuJoCo world, EKF/IMM + prediction "
+        "of the car, linear MPC on OSQP, Rerun recordings and a tracking-error benchmark.",
+        epilog="Exit codes: 0 ok, 1 the run ended in another status or a check failed, 2 bad input.",
     )
     parser.add_argument("--version", action="version", version=f"quadtrack {__version__}")
-    parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run one scenario headless", description="Run one scenario headless.")
+    run.add_argument("scenario", type=Path, help="scenario YAML file")
+    out = run.add_mutually_exclusive_group()
+    out.add_argument("--rrd", type=Path, help="where to write the Rerun recording (default: runs/NAME-seedN.rrd)")
+    out.add_argument("--no-rrd", action="store_true", help="do not record")
+    run.add_argument("--metrics", type=Path, help="write the metrics JSON here")
+    run.add_argument("--seed", type=_nonnegative_int, help="override the scenario's seed")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set car.start.speed_mps=2.0 (repeatable)",
+    )
+    run.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    view = sub.add_parser("view", help="open a recording in the Rerun viewer")
+    view.add_argument("rrd", type=Path)
+
+    sub.add_parser("schema", help="print the scenario JSON Schema")
+
+    check = sub.add_parser("check", help="validate scenario files without running them")
+    check.add_argument("scenarios", type=Path, nargs="+")
+
+    bench = sub.add_parser(
+        "bench",
+        help="run scenario suites and summarize tracking error",
+        description="Run each scenario of the suites for N trials (seeds seed..seed+N-1).",
+    )
+    bench.add_argument("suites", type=Path, nargs="+", help="directories of scenario YAMLs, or files")
+    bench.add_argument("--trials", type=_positive_int, default=5)
+    bench.add_argument("--jobs", type=_positive_int, default=None, help="worker processes (default: all cores)")
+    bench.add_argument("--out", type=Path, default=Path("bench"), help="output directory (default: bench/)")
+    bench.add_argument("--check", type=Path, metavar="BASELINE.yaml", help="fail (exit 1) below these thresholds")
+    bench.add_argument("--rrd", action="store_true", help="keep a recording of every run")
+    bench.add_argument(
+        "--variants", action="store_true", help="also run every scenario with each estimator/predictor variant"
+    )
+    bench.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a value in every scenario (repeatable)",
+    )
     return parser
+
+
+def _positive_int(text: str) -> int:
+    value = _nonnegative_int(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be a positive integer")
+    return value
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError("must not be negative")
+    return value
+
+
+def _error(message: str) -> int:
+    print(f"quadtrack: error: {message}", file=sys.stderr)
+    return EXIT_INPUT
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from sim.factory import build
+    from sim.loop import NullRecorder, run
+    from sim.metrics import compute, write_json
+    from sim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.overrides, args.seed)
+    rrd: Path | None = None
+    if not args.no_rrd:
+        rrd = args.rrd or Path("runs") / f"{scenario.label}-seed{scenario.seed}.rrd"
+    for output in (rrd, args.metrics):
+        if output is not None and _same_file(output, args.scenario):
+            raise ConfigError("refusing to overwrite the input scenario", source=str(output))
+    if rrd is not None and rrd.suffix != ".rrd":
+        raise ConfigError("a recording path must end in .rrd", source=str(rrd))
+    parts = build(scenario)
+    if rrd is not None:
+        from sim.recording import RerunRecorder
+
+        recorder: Any = RerunRecorder(rrd, f"{scenario.label}-seed{scenario.seed}")
+    else:
+        recorder = NullRecorder()
+    trace, outcome = run(parts, recorder)
+    metrics = compute(trace, outcome, scenario.label, scenario.seed)
+    if args.metrics is not None:
+        write_json(args.metrics, metrics)
+    if not args.quiet:
+        print(summary(metrics, rrd, args.metrics))
+    return EXIT_OK if outcome.status == "ok" else EXIT_STATUS
+
+
+def _cm(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.1f} cm"
+
+
+def summary(m: dict[str, Any], rrd: Path | None, metrics_path: Path | None) -> str:
+    tr, es, so, ca = m["tracking"], m["estimation"], m["solver"], m["camera"]
+    status = m["status"] + (f" ({m['reason']})" if m["reason"] else "")
+    rtf = m["realtime_factor"]
+    settle = "never settled" if tr["settle_time_s"] is None else f"settled at {tr['settle_time_s']:.2f} s"
+    lines = [
+        f"{m['scenario']} seed {m['seed']}: {status}; {m['sim_time_s']:.1f} s simulated in "
+        f"{m['wall_time_s']:.2f} s ({rtf:.0f}x real time)"
+        if rtf
+        else f"{m['scenario']}: {status}",
+        f"  tracking    steady RMSE {_cm(tr['pos_rmse_steady_m'])}, steady max {_cm(tr['pos_err_max_steady_m'])}, "
+        f"{settle}, final {_cm(tr['pos_err_final_m'])}",
+        f"  estimation  position RMSE {_cm(es['pos_rmse_m'])}; prediction at the horizon RMSE "
+        f"{_cm(m['prediction']['pos_rmse_horizon_m'])}",
+        f"  solver      {so['solves']} solves, {so['not_solved']} not solved, "
+        f"median {so['solve_ms_median'] or 0:.2f} ms, p99 {so['solve_ms_p99'] or 0:.2f} ms",
+        f"  camera      {ca['measurements']} frames, {ca['dropped']} dropped, {ca['rejected']} rejected",
+    ]
+    if rrd is not None:
+        lines.append(f"  recording   {rrd}  (quadtrack view {rrd})")
+    if metrics_path is not None:
+        lines.append(f"  metrics     {metrics_path}")
+    return "\n".join(lines)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    if not args.rrd.is_file():
+        raise ConfigError("no such recording", source=str(args.rrd))
+    exe = shutil.which("rerun")
+    command = [exe, str(args.rrd)] if exe else [sys.executable, "-m", "rerun", str(args.rrd)]
+    return subprocess.call(command)
+
+
+def cmd_schema(_: argparse.Namespace) -> int:
+    from sim.scenario import Scenario
+
+    print(json.dumps(Scenario.model_json_schema(), indent=2))
+    return EXIT_OK
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from sim.scenario import load_scenario
+
+    failed = 0
+    for path in args.scenarios:
+        try:
+            scenario = load_scenario(path)
+        except ConfigError as exc:
+            print(f"quadtrack: error: {exc}", file=sys.stderr)
+            failed += 1
+        else:
+            print(f"{path}: ok ({scenario.label}, {scenario.duration_s:g} s)")
+    return EXIT_INPUT if failed else EXIT_OK
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from sim.bench import run_bench
+
+    return run_bench(args)
+
+
+COMMANDS = {"run": cmd_run, "view": cmd_view, "schema": cmd_schema, "check": cmd_check, "bench": cmd_bench}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -25,8 +215,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
-        return 2
-    return 0
+        return EXIT_INPUT
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    # The loop's matrices are tiny: BLAS threads only contend with the bench's worker processes.
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    try:
+        return COMMANDS[args.command](args)
+    except ConfigError as exc:
+        return _error(str(exc))
+    except KeyboardInterrupt:
+        print("quadtrack: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -54,6 +54,54 @@ class CarPose:
     yaw_rad: float
 
 
+@dataclass(frozen=True, eq=False)
+class GeomShape:
+    """A visual geom of a body, in the body frame: kind (box, cylinder, capsule, sphere, ellipsoid),
+    MuJoCo ``size`` (half sizes / radius, half length), position (3,), orientation wxyz (4,), rgba (4,)."""
+
+    name: str
+    kind: str
+    size: FloatArray
+    pos: FloatArray
+    quat_wxyz: FloatArray
+    rgba: FloatArray
+
+
+_GEOM_KINDS = {
+    mujoco.mjtGeom.mjGEOM_BOX: "box",
+    mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder",
+    mujoco.mjtGeom.mjGEOM_CAPSULE: "capsule",
+    mujoco.mjtGeom.mjGEOM_SPHERE: "sphere",
+    mujoco.mjtGeom.mjGEOM_ELLIPSOID: "ellipsoid",
+}
+VISUAL_GROUP = 2
+
+
+def body_shapes(model: mujoco.MjModel, body: str) -> list[GeomShape]:
+    """The visual geoms (group 2) of ``body``, read from the compiled model."""
+    body_id = model.body(body).id
+    shapes = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != body_id or model.geom_group[g] != VISUAL_GROUP:
+            continue
+        kind = _GEOM_KINDS.get(mujoco.mjtGeom(model.geom_type[g]))
+        if kind is None:
+            continue
+        mat = model.geom_matid[g]
+        rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
+        shapes.append(
+            GeomShape(
+                name=model.geom(g).name or f"geom{g}",
+                kind=kind,
+                size=model.geom_size[g].copy(),
+                pos=model.geom_pos[g].copy(),
+                quat_wxyz=model.geom_quat[g].copy(),
+                rgba=np.array(rgba, dtype=float),
+            )
+        )
+    return shapes
+
+
 def load_model(physics_hz: int, scene: Path = SCENE_XML) -> mujoco.MjModel:
     """Compile the scene with ``timestep = 1 / physics_hz``."""
     spec = mujoco.MjSpec.from_file(str(scene))

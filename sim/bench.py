@@ -1,0 +1,394 @@
+"""``quadtrack bench``: suites of scenarios, N trials each, in worker processes.
+
+Each finished run is appended to ``OUT/results.jsonl`` at once (one metrics object per line, the contract
+of ``quadtrack run --metrics``), so a stopped bench keeps everything it finished. At the end come
+``summary.md`` (also printed), the figures, and the ``--check`` gate against a baseline of thresholds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import os
+import signal
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from sim.errors import ConfigError
+from sim.metrics import write_atomic
+from sim.scenario import load_scenario, read_yaml
+
+# Estimator/predictor variants compared by ``--variants`` (the default configuration is the plain run).
+VARIANTS: dict[str, list[str]] = {
+    "paper+polynomial": ["estimator.kind=paper", "predictor.kind=polynomial"],
+    "paper-known+polynomial": ["estimator.kind=paper", "estimator.inputs=known", "predictor.kind=polynomial"],
+    "paper+model": ["estimator.kind=paper", "predictor.kind=model"],
+    "ctra+model": ["estimator.kind=ctra", "predictor.kind=model"],
+    "imm+polynomial": ["estimator.kind=imm", "predictor.kind=polynomial"],
+}
+SUMMARY_METRICS = (
+    ("steady RMSE (cm)", "tracking.pos_rmse_steady_m", 100.0),
+    ("steady max (cm)", "tracking.pos_err_max_steady_m", 100.0),
+    ("settle (s)", "tracking.settle_time_s", 1.0),
+    ("est. RMSE (cm)", "estimation.pos_rmse_m", 100.0),
+    ("pred. RMSE (cm)", "prediction.pos_rmse_horizon_m", 100.0),
+    ("solver p99 (ms)", "solver.solve_ms_p99", 1.0),
+)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run: a scenario file, its overrides, the trial's seed, and labels for the outputs."""
+
+    path: str
+    overrides: tuple[str, ...]
+    seed: int
+    trial: int
+    label: str
+    rrd: str | None
+    keep_trace: bool
+
+
+@dataclass
+class Collected:
+    """What the parent keeps per scenario label for the summary and the figures."""
+
+    metrics: list[dict[str, Any]] = field(default_factory=list)
+    t: np.ndarray | None = None
+    norms: list[np.ndarray] = field(default_factory=list)
+    top: dict[str, np.ndarray] | None = None
+
+
+def suite_files(suites: list[Path]) -> list[Path]:
+    files: list[Path] = []
+    for s in suites:
+        if s.is_dir():
+            found = sorted(s.glob("*.yaml")) + sorted(s.glob("*.yml"))
+            if not found:
+                raise ConfigError("no scenario files (*.yaml) in this directory", source=str(s))
+            files += found
+        elif s.is_file():
+            files.append(s)
+        else:
+            raise ConfigError("no such file or directory", source=str(s))
+    return files
+
+
+def plan(args: argparse.Namespace) -> list[Job]:
+    """Validate every scenario first (a bad file stops the bench before anything runs)."""
+    jobs: list[Job] = []
+    variants: list[tuple[str, list[str]]] = [("", [])]
+    if args.variants:
+        variants += [(f"[{name}]", extra) for name, extra in VARIANTS.items()]
+    out: Path = args.out
+    for path in suite_files(args.suites):
+        base = load_scenario(path, list(args.overrides))
+        for suffix, extra in variants:
+            overrides = tuple(list(args.overrides) + extra)
+            scenario = load_scenario(path, list(overrides)) if extra else base
+            label = scenario.label + suffix
+            for trial in range(args.trials):
+                seed = scenario.seed + trial
+                rrd = str(out / "rrd" / f"{_safe(label)}-seed{seed}.rrd") if args.rrd else None
+                jobs.append(Job(str(path), overrides, seed, trial, label, rrd, keep_trace=True))
+    return jobs
+
+
+def _safe(label: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_.+" else "_" for c in label)
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Worker: one run, its metrics and what the figures need. Never raises: failures become results."""
+    from sim.factory import build
+    from sim.loop import NullRecorder, Recorder, run
+    from sim.metrics import compute
+
+    t0 = time.perf_counter()
+    try:
+        scenario = load_scenario(job.path, list(job.overrides), job.seed)
+        parts = build(scenario)
+        recorder: Recorder = NullRecorder()
+        if job.rrd is not None:
+            from sim.recording import RerunRecorder
+
+            recorder = RerunRecorder(Path(job.rrd), f"{job.label}-seed{job.seed}")
+        trace, outcome = run(parts, recorder)
+        metrics = compute(trace, outcome, job.label, job.seed)
+    except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
+        metrics = _error_metrics(job, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
+        return {"job": job, "metrics": metrics}
+    result: dict[str, Any] = {"job": job, "metrics": metrics}
+    if job.keep_trace:
+        err = trace.view("quad_pos") - trace.view("target")
+        result["t"] = trace.view("t").copy()
+        result["norm"] = np.linalg.norm(err, axis=1)
+        if job.trial == 0:
+            valid = trace.view("est_valid")
+            result["top"] = {
+                "car": trace.view("car_pos").copy(),
+                "measurements": np.array(trace.meas_z).reshape(-1, 4),
+                "estimate": trace.view("est_pos")[valid].copy(),
+                "quad": trace.view("quad_pos").copy(),
+            }
+    return result
+
+
+def _error_metrics(job: Job, reason: str, wall: float) -> dict[str, Any]:
+    return {
+        "scenario": job.label,
+        "seed": job.seed,
+        "status": "error",
+        "reason": reason,
+        "sim_time_s": 0.0,
+        "wall_time_s": wall,
+        "realtime_factor": None,
+        "tracking": dict.fromkeys(
+            (
+                "pos_rmse_m",
+                "pos_rmse_steady_m",
+                "pos_err_max_steady_m",
+                "vel_rmse_steady_mps",
+                "pos_err_final_m",
+                "settle_time_s",
+            )
+        ),
+        "estimation": dict.fromkeys(("pos_rmse_m", "yaw_rmse_rad", "speed_rmse_mps")),
+        "prediction": {"pos_rmse_horizon_m": None},
+        "solver": {"solves": 0, "not_solved": 0, "solve_ms_median": None, "solve_ms_p99": None, "iters_max": 0},
+        "camera": {"measurements": 0, "dropped": 0, "rejected": 0},
+    }
+
+
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and keeps what finished
+
+
+def _execute(jobs: list[Job], workers: int) -> Iterator[dict[str, Any]]:
+    if workers <= 1:
+        for job in jobs:
+            yield run_job(job)
+        return
+    ctx = mp.get_context("spawn" if sys.platform == "darwin" else "fork")
+    pool = ctx.Pool(workers, initializer=_worker_init)
+    try:
+        yield from pool.imap_unordered(run_job, jobs)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+
+
+class Progress:
+    """A one-line progress bar on a terminal, one line per run otherwise."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def update(self, m: dict[str, Any]) -> None:
+        self.done += 1
+        width = 24
+        filled = round(width * self.done / self.total)
+        bar = "#" * filled + "." * (width - filled)
+        msg = (
+            f"[{bar}] {self.done}/{self.total} {time.perf_counter() - self.t0:5.1f}s  "
+            f"{m['scenario']} seed {m['seed']}: {m['status']}"
+        )
+        if self.tty:
+            print("\r" + msg[:150].ljust(150), end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
+        else:
+            print(msg, file=sys.stderr, flush=True)
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    jobs = plan(args)
+    baseline = load_baseline(args.check) if args.check is not None else None
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    results_path = out / "results.jsonl"
+    workers = args.jobs or os.cpu_count() or 1
+    collected: dict[str, Collected] = defaultdict(Collected)
+    order = list(dict.fromkeys(j.label for j in jobs))
+    progress = Progress(len(jobs))
+    interrupted = False
+    t0 = time.perf_counter()
+    fd = os.open(results_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    try:
+        for result in _execute(jobs, min(workers, len(jobs))):
+            m = result["metrics"]
+            os.write(fd, (json.dumps(m) + "\n").encode())  # one complete line per write
+            c = collected[m["scenario"]]
+            c.metrics.append(m)
+            if "norm" in result:
+                c.norms.append(result["norm"])
+                c.t = result["t"] if c.t is None or len(result["t"]) > len(c.t) else c.t
+            if "top" in result:
+                c.top = result["top"]
+            progress.update(m)
+    except KeyboardInterrupt:
+        interrupted = True
+        print(
+            f"\nquadtrack: bench interrupted; {sum(len(c.metrics) for c in collected.values())} finished runs "
+            f"kept in {results_path}",
+            file=sys.stderr,
+        )
+    finally:
+        os.fsync(fd)
+        os.close(fd)
+    wall = time.perf_counter() - t0
+    text = summary_markdown(order, collected, wall, workers, interrupted)
+    write_atomic(out / "summary.md", text)
+    print(text)
+    figures = write_figures(order, collected, out)
+    for f in figures:
+        print(f"figure: {f}")
+    if interrupted:
+        return 130
+    code = 0
+    if baseline is not None:
+        failures = check(baseline, collected, str(args.check))
+        for line in failures:
+            print(f"CHECK FAILED: {line}", file=sys.stderr)
+        if failures:
+            code = 1
+        else:
+            print(f"check: every scenario meets {args.check}")
+    return code
+
+
+def _get(m: dict[str, Any], dotted: str) -> Any:
+    node: Any = m
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _mean_std(values: list[Any]) -> str:
+    nums = [v for v in values if isinstance(v, int | float) and math.isfinite(v)]
+    if not nums:
+        return "n/a"
+    return f"{np.mean(nums):.2f} ± {np.std(nums):.2f}"
+
+
+def summary_markdown(
+    order: list[str], collected: dict[str, Collected], wall: float, workers: int, interrupted: bool
+) -> str:
+    head = ["scenario", "trials", "ok"] + [name for name, _, _ in SUMMARY_METRICS] + ["not solved", "never settled"]
+    lines = [
+        "# quadtrack bench summary",
+        "",
+        f"{sum(len(c.metrics) for c in collected.values())} runs in {wall:.1f} s wall with {workers} jobs"
+        + (" (interrupted: partial)" if interrupted else "")
+        + "; mean ± std over trials.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for label in order:
+        c = collected.get(label)
+        if c is None or not c.metrics:
+            continue
+        ms = c.metrics
+        row = [label, str(len(ms)), str(sum(m["status"] == "ok" for m in ms))]
+        for _, key, scale in SUMMARY_METRICS:
+            vals = [_get(m, key) for m in ms]
+            row.append(_mean_std([v * scale if isinstance(v, int | float) else None for v in vals]))
+        row.append(str(sum(int(_get(m, "solver.not_solved") or 0) for m in ms)))
+        row.append(str(sum(_get(m, "tracking.settle_time_s") is None for m in ms)))
+        lines.append("| " + " | ".join(row) + " |")
+    bad = [m for c in collected.values() for m in c.metrics if m["status"] != "ok"]
+    if bad:
+        lines += ["", "Runs that did not end ok:", ""]
+        lines += [f"- {m['scenario']} seed {m['seed']}: {m['status']} ({m['reason']})" for m in bad]
+    return "\n".join(lines) + "\n"
+
+
+def write_figures(order: list[str], collected: dict[str, Collected], out: Path) -> list[Path]:
+    from sim.figures import ErrorCurves, TopView, top_view_figure, tracking_error_figure
+
+    curves = []
+    for label in order:
+        c = collected.get(label)
+        if c is None or not c.norms or c.t is None:
+            continue
+        k = min(len(n) for n in c.norms)
+        curves.append(ErrorCurves(label, c.t[:k], np.array([n[:k] for n in c.norms])))
+    paths: list[Path] = []
+    if curves:
+        p = out / "fig3_tracking_error.png"
+        tracking_error_figure(curves, p, "Position tracking error over trials (mean ± 1 std)")
+        paths.append(p)
+    for label in order:
+        c = collected.get(label)
+        if c is not None and c.top is not None:
+            p = out / f"fig2_top_view_{_safe(label)}.png"
+            top_view_figure(TopView(label, **c.top), p)
+            paths.append(p)
+    return paths
+
+
+# -- the regression gate -------------------------------------------------------------------------------------
+class Bound(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    max: float | None = None
+    min: float | None = None
+
+
+class Baseline(BaseModel):
+    """``scenarios: {name: {dotted.metric: {max: x} | {min: y}}}``; every trial must meet every bound and
+    end ok."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    scenarios: dict[Annotated[str, Field(min_length=1)], dict[str, Bound]]
+
+
+def load_baseline(path: Path) -> Baseline:
+    data = read_yaml(path)
+    try:
+        baseline = Baseline.model_validate(data)
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        raise ConfigError(str(e["msg"]), source=str(path), field=".".join(map(str, e["loc"]))) from None
+    for name, bounds in baseline.scenarios.items():
+        for metric, bound in bounds.items():
+            if bound.max is None and bound.min is None:
+                raise ConfigError("a bound needs max or min", source=str(path), field=f"scenarios.{name}.{metric}")
+    return baseline
+
+
+def check(baseline: Baseline, collected: dict[str, Collected], source: str) -> list[str]:
+    failures = []
+    for name, bounds in baseline.scenarios.items():
+        c = collected.get(name)
+        if c is None or not c.metrics:
+            failures.append(f"{name}: no runs (listed in {source})")
+            continue
+        for m in c.metrics:
+            if m["status"] != "ok":
+                failures.append(f"{name} seed {m['seed']}: status {m['status']} ({m['reason']})")
+        for metric, bound in bounds.items():
+            values = [_get(m, metric) for m in c.metrics]
+            if any(v is None for v in values):
+                failures.append(f"{name}: {metric} is missing or null in some trial")
+                continue
+            worst_hi, worst_lo = max(values), min(values)
+            if bound.max is not None and worst_hi > bound.max:
+                failures.append(f"{name}: {metric} = {worst_hi:.4g} > max {bound.max:g}")
+            if bound.min is not None and worst_lo < bound.min:
+                failures.append(f"{name}: {metric} = {worst_lo:.4g} < min {bound.min:g}")
+    return failures

@@ -1,0 +1,169 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sim.cli import main
+from sim.factory import build
+from sim.loop import run
+from sim.metrics import compute
+from sim.paths import SCENARIOS
+from sim.scenario import load_scenario
+
+PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
+CONTRACT = {
+    "scenario": str,
+    "seed": int,
+    "status": str,
+    "reason": (str, type(None)),
+    "sim_time_s": float,
+    "wall_time_s": float,
+    "realtime_factor": float,
+    "tracking": {
+        "pos_rmse_m",
+        "pos_rmse_steady_m",
+        "pos_err_max_steady_m",
+        "vel_rmse_steady_mps",
+        "pos_err_final_m",
+        "settle_time_s",
+    },
+    "estimation": {"pos_rmse_m", "yaw_rmse_rad", "speed_rmse_mps"},
+    "prediction": {"pos_rmse_horizon_m"},
+    "solver": {"solves", "not_solved", "solve_ms_median", "solve_ms_p99", "iters_max"},
+    "camera": {"measurements", "dropped", "rejected"},
+}
+
+
+def write_scenario(tmp_path: Path, **changes) -> Path:
+    data = yaml.safe_load(PAPER.read_text())
+    data.update(changes)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.fixture(scope="module")
+def five_second_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    scenario = write_scenario(out, duration_s=5.0)
+    rrd, metrics = out / "run.rrd", out / "metrics.json"
+    code = main(["run", str(scenario), "--rrd", str(rrd), "--metrics", str(metrics), "--quiet"])
+    return code, rrd, json.loads(metrics.read_text())
+
+
+def test_five_second_run_converges(five_second_run) -> None:
+    code, _, metrics = five_second_run
+    assert code == 0 and metrics["status"] == "ok" and metrics["reason"] is None
+    assert metrics["tracking"]["pos_err_final_m"] < 0.05
+    assert metrics["tracking"]["settle_time_s"] is not None and metrics["tracking"]["settle_time_s"] < 4.0
+    assert metrics["tracking"]["pos_rmse_m"] > metrics["tracking"]["pos_rmse_steady_m"]  # it started 1.2 m off
+
+
+def test_metrics_json_has_every_contract_field(five_second_run) -> None:
+    _, _, m = five_second_run
+    for key, spec in CONTRACT.items():
+        assert key in m, key
+        if isinstance(spec, set):
+            assert set(m[key]) >= spec, key
+            for sub in spec:
+                assert m[key][sub] is None or isinstance(m[key][sub], int | float), (key, sub)
+        else:
+            assert isinstance(m[key], spec), key
+    assert m["scenario"] == "paper-straight-1.25" and m["seed"] == 0
+    assert m["sim_time_s"] == pytest.approx(5.0)
+    assert m["realtime_factor"] == pytest.approx(m["sim_time_s"] / m["wall_time_s"])
+    assert m["solver"]["solves"] == 250 and m["solver"]["not_solved"] == 0
+    assert 0 < m["solver"]["solve_ms_median"] <= m["solver"]["solve_ms_p99"]
+    assert m["camera"]["measurements"] == 50 and m["camera"]["dropped"] == 0
+    assert 0 < m["estimation"]["pos_rmse_m"] < 0.05
+    assert 0 < m["prediction"]["pos_rmse_horizon_m"] < 0.3
+
+
+def test_recording_reads_back(five_second_run) -> None:
+    from rerun.chunk import RrdReader
+
+    _, rrd, _ = five_second_run
+    reader = RrdReader(rrd)
+    assert [r.application_id for r in reader.recordings()] == ["quadtrack"]
+    assert len(reader.blueprints()) == 1  # the default layout is stored in the file
+    store = reader.store()
+    paths = set(store.schema().entity_paths())
+    for entity in (
+        "/world/quad",
+        "/world/car",
+        "/world/quad/geoms/quad_core",
+        "/world/car/geoms/car_chassis",
+        "/world/trail/quad",
+        "/world/trail/car",
+        "/world/camera/measurements",
+        "/world/estimate",
+        "/world/estimate/covariance",
+        "/world/prediction/car",
+        "/world/plan/quad",
+        "/plots/tracking_error/norm",
+        "/plots/tracking_error/x",
+        "/plots/estimation_error/norm",
+        "/plots/thrust/front_left",
+        "/plots/thrust/limit_max",
+        "/plots/wrench/Fz",
+        "/plots/solver/solve_ms",
+        "/plots/solver/iterations",
+        "/plots/camera/accepted",
+    ):
+        assert entity in paths, entity
+    rows: dict[str, int] = {}
+    timelines: dict[str, set[str]] = {}
+    for chunk in store.stream().to_chunks():
+        if chunk.is_static:
+            continue
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+        timelines.setdefault(chunk.entity_path, set()).update(chunk.timeline_names)
+    assert rows["/world/quad"] == 250 and rows["/plots/tracking_error/norm"] == 250
+    assert timelines["/world/quad"] == {"sim_time", "step"}
+    assert rows["/world/camera/measurements"] == 50
+    assert rows["/world/estimate"] == 250  # the first frame arrives at t = 0
+
+
+def test_set_overrides_a_value(tmp_path: Path) -> None:
+    scenario = load_scenario(PAPER, ["car.start.speed_mps=2.5", "camera.noise=4e-4", "car.program.0.until_s=7"])
+    assert scenario.car.start.speed_mps == 2.5 and scenario.camera.noise == 4e-4
+    assert scenario.car.program[0].until_s == 7.0
+    metrics = tmp_path / "m.json"
+    code = main(
+        ["run", str(PAPER), "--no-rrd", "--quiet", "--metrics", str(metrics), "--set", "duration_s=1.0", "--seed", "3"]
+    )
+    m = json.loads(metrics.read_text())
+    assert code == 0 and m["sim_time_s"] == pytest.approx(1.0) and m["seed"] == 3
+
+
+def test_invalid_scenario_exits_2_naming_the_field(tmp_path: Path, capsys) -> None:
+    bad = write_scenario(tmp_path, rates_hz={"physics": 500, "control": 60, "camera": 10})
+    assert main(["run", str(bad), "--no-rrd"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(bad) in err and "rates_hz" in err and "Traceback" not in err
+    assert main(["run", str(PAPER), "--no-rrd", "--set", "car.start.speed=1"]) == 2
+    assert "car.start.speed: unknown key" in capsys.readouterr().err
+
+
+def test_run_records_even_when_it_diverges(tmp_path: Path) -> None:
+    """A minimum altitude above the start altitude: the quad is declared lost at once, outputs still written."""
+    scenario = write_scenario(tmp_path, duration_s=3.0, limits={"min_altitude_m": 2.0})
+    rrd, metrics = tmp_path / "d.rrd", tmp_path / "d.json"
+    assert main(["run", str(scenario), "--rrd", str(rrd), "--metrics", str(metrics), "--quiet"]) == 1
+    m = json.loads(metrics.read_text())
+    assert m["status"] == "diverged" and "hit the ground" in m["reason"]
+    assert rrd.is_file()
+
+
+def test_loop_deterministic_with_and_without_recording(tmp_path: Path) -> None:
+    scenario = load_scenario(PAPER, ["duration_s=2.0"])
+    from sim.recording import RerunRecorder
+
+    a, oa = run(build(scenario))
+    b, ob = run(build(scenario), RerunRecorder(tmp_path / "x.rrd", "x"))
+    ma, mb = compute(a, oa, "x", 0), compute(b, ob, "x", 0)
+    for key in ("tracking", "estimation", "prediction", "camera"):
+        assert ma[key] == mb[key]
+    np.testing.assert_array_equal(a.view("quad_pos"), b.view("quad_pos"))
