@@ -14,7 +14,13 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from control.mpc import MPCConfig
+from estimation.estimator import EstimatorConfig
 from sim.errors import ConfigError
+
+# Section defaults come from the parts' own configs, so the two cannot drift apart.
+_MPC = MPCConfig()
+_EST = EstimatorConfig()
 
 # Bounds that catch absurd values (a year-long run, a 10 MHz physics rate) with a stated limit.
 MAX_DURATION_S = 3600.0
@@ -108,9 +114,9 @@ class QuadSection(Section):
 class EstimatorSection(Section):
     kind: Literal["imm", "paper", "ctra"] = "imm"
     inputs: Literal["unknown", "known"] = "unknown"
-    gate_probability: Annotated[float, Field(gt=0.5, lt=1.0)] | None = 0.999
-    imm_switch_prob: Annotated[float, Field(gt=0.0, lt=0.5)] = 0.02
-    history_s: Annotated[float, Field(gt=0.0, le=10.0)] = 1.0
+    gate_probability: Annotated[float, Field(gt=0.5, lt=1.0)] | None = _EST.gate_probability
+    imm_switch_prob: Annotated[float, Field(gt=0.0, lt=0.5)] = _EST.imm_switch_prob
+    history_s: Annotated[float, Field(gt=0.0, le=10.0)] = _EST.history_s
 
     @model_validator(mode="after")
     def _known_needs_paper(self) -> EstimatorSection:
@@ -128,14 +134,14 @@ class PredictorSection(Section):
 
 
 class MPCSection(Section):
-    horizon: Annotated[int, Field(ge=2, le=200)] = 30
-    control_horizon: Annotated[int, Field(ge=1, le=200)] = 10
-    position_weight: tuple[Positive, Positive, Positive] = (60.0, 60.0, 60.0)
-    velocity_weight: tuple[NonNegative, NonNegative, NonNegative] = (8.0, 8.0, 8.0)
-    yaw_weight: NonNegative = 2.0
-    input_weight: tuple[Positive, Positive, Positive, Positive] = (0.02, 20.0, 20.0, 20.0)
-    tilt_limit_deg: Annotated[float, Field(gt=0.0, lt=90.0)] = 25.0
-    ceiling_m: Annotated[float, Field(gt=0.0, le=1000.0)] = 20.0
+    horizon: Annotated[int, Field(ge=2, le=200)] = _MPC.horizon
+    control_horizon: Annotated[int, Field(ge=1, le=200)] = _MPC.control_horizon
+    position_weight: tuple[Positive, Positive, Positive] = _MPC.position_weight
+    velocity_weight: tuple[NonNegative, NonNegative, NonNegative] = _MPC.velocity_weight
+    yaw_weight: NonNegative = _MPC.yaw_weight
+    input_weight: tuple[Positive, Positive, Positive, Positive] = _MPC.input_weight
+    tilt_limit_deg: Annotated[float, Field(gt=0.0, lt=90.0)] = _MPC.tilt_limit_deg
+    ceiling_m: Annotated[float, Field(gt=0.0, le=1000.0)] = _MPC.ceiling_m
     floor_margin_m: NonNegative = 0.25  # above the car's roof
     speed_limit_mps: Positive | None = None
 

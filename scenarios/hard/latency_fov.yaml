@@ -1,0 +1,13 @@
+# A camera that is 100 ms late and sees only a 35 deg cone below the quad, on a car at 2 m/s with a bend.
+name: hard-latency-fov
+seed: 0
+duration_s: 25.0
+car:
+  start: {x_m: 0.0, y_m: 0.0, yaw_deg: 0.0, speed_mps: 2.0}
+  program:
+    - {until_s: 8.0}
+    - {until_s: 14.0, yaw_rate_dps: 20.0}
+camera: {noise: 1.0e-4, latency_s: 0.1, fov_half_angle_deg: 35.0}
+quad:
+  start: {x_m: -0.5, y_m: 0.3, z_m: 1.5}
+  offset_m: [0.0, 0.0, 1.0]
