@@ -27,6 +27,7 @@ class CameraConfig:
         fov_half_angle_deg: half-angle of the downward camera's view cone; ``None`` sees everywhere.
         outlier_prob: probability that a frame carries a gross position error of ``outlier_m``.
         outlier_m: size of that error, in a random horizontal direction.
+        outages: (from_s, until_s) intervals in which every frame is lost (a scripted blackout).
     """
 
     noise: float = 1.0e-4
@@ -35,6 +36,7 @@ class CameraConfig:
     fov_half_angle_deg: float | None = None
     outlier_prob: float = 0.0
     outlier_m: float = 1.0
+    outages: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,7 +101,7 @@ class Camera:
         if not self.in_view(pose.position_m):
             self.stats.out_of_view += 1
             return
-        if dropped:
+        if dropped or any(start <= t < end for start, end in self.config.outages):
             self.stats.dropped += 1
             return
         z = np.empty(MEAS_DIM)

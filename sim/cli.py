@@ -113,7 +113,7 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from sim.factory import build
-    from sim.loop import NullRecorder, run
+    from sim.loop import NullRecorder, finishing, run
     from sim.metrics import compute, write_json
     from sim.scenario import load_scenario
 
@@ -127,6 +127,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     if rrd is not None and rrd.suffix != ".rrd":
         raise ConfigError("a recording path must end in .rrd", source=str(rrd))
     parts = build(scenario)
+    if not args.quiet:
+        print(
+            f"running {scenario.label} seed {scenario.seed}: {scenario.duration_s:g} s simulated "
+            "(Ctrl-C stops it and keeps the outputs)",
+            flush=True,
+        )
     if rrd is not None:
         from sim.recording import RerunRecorder
 
@@ -136,7 +142,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     trace, outcome = run(parts, recorder)
     metrics = compute(trace, outcome, scenario.label, scenario.seed)
     if args.metrics is not None:
-        write_json(args.metrics, metrics)
+        with finishing():
+            write_json(args.metrics, metrics)
     if not args.quiet:
         print(summary(metrics, rrd, args.metrics))
     return EXIT_OK if outcome.status == "ok" else EXIT_STATUS

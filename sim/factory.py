@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from control.mpc import LinearMPC, MPCConfig
+from control.mpc import LinearMPC, MPCConfig, OSQPSettings
 from estimation.estimator import CarEstimator, EstimatorConfig
 from estimation.predictor import ModelPredictor, PolynomialPredictor, Predictor
 from sim.camera import Camera, CameraConfig
@@ -84,7 +84,13 @@ def build(scenario: Scenario, rng: np.random.Generator | None = None) -> Parts:
     cam = scenario.camera
     camera = Camera(
         CameraConfig(
-            cam.noise, cam.latency_s, cam.dropout_prob, cam.fov_half_angle_deg, cam.outlier_prob, cam.outlier_m
+            noise=cam.noise,
+            latency_s=cam.latency_s,
+            dropout_prob=cam.dropout_prob,
+            fov_half_angle_deg=cam.fov_half_angle_deg,
+            outlier_prob=cam.outlier_prob,
+            outlier_m=cam.outlier_m,
+            outages=tuple((o[0], o[1]) for o in cam.outages),
         ),
         rates.control_per_camera,
         world,
@@ -123,6 +129,7 @@ def build(scenario: Scenario, rng: np.random.Generator | None = None) -> Parts:
             tilt_limit_deg=m.tilt_limit_deg,
             ceiling_m=m.ceiling_m,
             speed_limit_mps=m.speed_limit_mps,
+            osqp=OSQPSettings(max_iter=m.solver_max_iter),
         ),
         rates.control_dt,
     )

@@ -6,8 +6,12 @@ arrays at the control rate, and hands it to a ``Recorder`` when it ends, whateve
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
@@ -118,6 +122,8 @@ def divergence(parts: Parts, position: FloatArray, quat: FloatArray, target: Flo
     cfg = parts.config
     if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quat))):
         return "non-finite quad state"
+    if parts.world.unstable():
+        return "non-finite quad state: MuJoCo met NaN/Inf and reset the simulation"
     _, x, y, _ = quat
     cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # body z . world z
     if cos_tilt < math.cos(cfg.max_tilt_rad):
@@ -234,9 +240,24 @@ def run(parts: Parts, recorder: Recorder | None = None) -> tuple[Trace, Outcome]
         solves=mpc.solves,
     )
     t_rec = clock()
-    recorder.record(trace, outcome, parts)
+    with finishing():
+        recorder.record(trace, outcome, parts)
     stage["recording"] += clock() - t_rec
     return trace, outcome
+
+
+@contextlib.contextmanager
+def finishing() -> Iterator[None]:
+    """Hold off Ctrl-C while a run's outputs are written: the run is over, and its files are what the user
+    wants to keep. (Only the main thread can handle signals; elsewhere this does nothing.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _log(trace, k, t, quad, car_pos, car_vel, car_yaw, car_speed, target, estimate, result, applied) -> None:  # type: ignore[no-untyped-def]

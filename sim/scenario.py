@@ -96,6 +96,15 @@ class CameraSection(Section):
     fov_half_angle_deg: Annotated[float, Field(gt=0.0, lt=90.0, allow_inf_nan=False)] | None = None
     outlier_prob: Probability = 0.0
     outlier_m: NonNegative = 1.0
+    outages: tuple[tuple[NonNegative, NonNegative], ...] = ()
+
+    @field_validator("outages")
+    @classmethod
+    def _ordered(cls, outages: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+        for i, (start, end) in enumerate(outages):
+            if end <= start:
+                raise ValueError(f"outage {i} must end after it starts: [{start}, {end}]")
+        return outages
 
 
 class QuadStart(Section):
@@ -144,6 +153,7 @@ class MPCSection(Section):
     ceiling_m: Annotated[float, Field(gt=0.0, le=1000.0)] = _MPC.ceiling_m
     floor_margin_m: NonNegative = 0.25  # above the car's roof
     speed_limit_mps: Positive | None = None
+    solver_max_iter: Annotated[int, Field(ge=1, le=100_000)] = _MPC.osqp.max_iter
 
     @model_validator(mode="after")
     def _horizons(self) -> MPCSection:

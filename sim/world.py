@@ -75,6 +75,12 @@ _GEOM_KINDS = {
     mujoco.mjtGeom.mjGEOM_ELLIPSOID: "ellipsoid",
 }
 VISUAL_GROUP = 2
+# MuJoCo resets the data (silently teleporting the quad) when the state blows up; these counters say so.
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 def body_shapes(model: mujoco.MjModel, body: str) -> list[GeomShape]:
@@ -189,6 +195,10 @@ class World:
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
+
+    def unstable(self) -> bool:
+        """True once MuJoCo has met a NaN, infinite or huge state and reset the simulation."""
+        return any(self.data.warning[int(w)].number > 0 for w in _INSTABILITY_WARNINGS)
 
     def quad_state(self) -> QuadState:
         qpos = self.data.qpos[self._qpos : self._qpos + 7]

@@ -1,0 +1,72 @@
+"""Speed of the whole loop on one process: prints, in one run, the wall time of the full loop with Rerun
+recording, the same loop without recording, and MuJoCo physics alone for the same simulated time, with the
+per-stage breakdown. Medians over ``--repeats`` runs.
+
+    python benchmarks/loop_speed.py [SCENARIO.yaml] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+from sim.factory import build
+from sim.loop import STAGES, run
+from sim.paths import SCENARIOS
+from sim.recording import RerunRecorder
+from sim.scenario import load_scenario
+from sim.world import World, load_model
+
+
+def physics_only(physics_hz: int, seconds: float) -> float:
+    world = World(load_model(physics_hz))
+    steps = round(seconds * physics_hz)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(world.model, world.data)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scenario", nargs="?", type=Path, default=SCENARIOS / "paper" / "straight_1.25.yaml")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    scenario = load_scenario(args.scenario)
+    full, bare, phys = [], [], []
+    stages: dict[str, list[float]] = {s: [] for s in STAGES}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(args.repeats):
+            recorder = RerunRecorder(Path(tmp) / f"run{i}.rrd", "speed")
+            t0 = time.perf_counter()
+            _, outcome = run(build(scenario), recorder)
+            full.append(time.perf_counter() - t0)
+            for s in STAGES:
+                stages[s].append(outcome.stage_s[s])
+            t0 = time.perf_counter()
+            run(build(scenario))
+            bare.append(time.perf_counter() - t0)
+            phys.append(physics_only(scenario.rates_hz.physics, scenario.duration_s))
+    sim_s = scenario.duration_s
+    med = statistics.median
+    print(f"loop speed: {scenario.label}, {sim_s:g} s simulated, median of {args.repeats} runs (build included)")
+    print(f"{'':34s}{'wall s':>9s}{'x real time':>13s}")
+    for label, values in (
+        ("full loop with recording", full),
+        ("full loop, no recording", bare),
+        ("MuJoCo physics alone", phys),
+    ):
+        print(f"{label:34s}{med(values):9.3f}{sim_s / med(values):13.1f}")
+    print("per-stage wall time of the recorded run (s):")
+    total = sum(med(v) for v in stages.values())
+    for s in STAGES:
+        print(f"  {s:14s}{med(stages[s]):8.3f}  {100 * med(stages[s]) / total:5.1f} %")
+
+
+if __name__ == "__main__":
+    main()
