@@ -377,6 +377,9 @@ class LinearMPC:
             # inactive). ADMM otherwise needs hundreds of iterations to grow a dual of the penalty's size.
             self._solver.warm_start(x=np.zeros(self.n_z), y=self._y_cold)
         res = self._solver.solve(raise_error=False)
+        if res.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
+            # OSQP catches Ctrl-C inside its iterations and returns; hand it back to the caller as Python's
+            raise KeyboardInterrupt
         status = str(res.info.status)
         iters = int(res.info.iter)
         if res.info.status_val != osqp.SolverStatus.OSQP_SOLVED or not np.all(np.isfinite(res.x)):

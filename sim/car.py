@@ -49,27 +49,30 @@ class CarProgram:
 
 
 def unicycle_step(state: FloatArray, yaw_rate: float, accel: float, dt: float) -> FloatArray:
-    """Advance ``[x y z yaw v]`` by ``dt`` with constant inputs.
+    """Advance ``[x y z yaw v]`` by ``dt`` with constant inputs (see ``_step``)."""
+    x, y, z, yaw, v = (float(c) for c in state)
+    return np.array(_step(x, y, z, yaw, v, yaw_rate, accel, dt), dtype=float)
+
+
+def _step(
+    x: float, y: float, z: float, yaw: float, v: float, yaw_rate: float, accel: float, dt: float
+) -> tuple[float, float, float, float, float]:
+    """One step of the unicycle with constant inputs, on plain floats (it runs at the physics rate).
 
     Exact for constant speed (an arc, or a line when the yaw rate is 0); with acceleration the arc uses the
-    mid-step speed, which is exact to third order in ``dt``. Speed is held at >= 0 (the car stops, it does
-    not reverse).
+    mean speed over the step, which is exact to third order in ``dt``. Speed is held at >= 0 (the car stops,
+    it does not reverse).
     """
-    x, y, z, yaw, v = state
-    v_end = max(0.0, v + accel * dt)
-    # average speed over the step, accounting for a stop inside it
-    if accel < 0.0 and v + accel * dt < 0.0:
-        t_stop = v / -accel
-        distance = 0.5 * v * t_stop
+    v_end = v + accel * dt
+    if v_end < 0.0:  # it stops inside the step
+        distance = 0.5 * v * (v / -accel) if accel < 0.0 else 0.0
+        v_end = 0.0
     else:
         distance = 0.5 * (v + v_end) * dt
     dyaw = yaw_rate * dt
-    if abs(dyaw) > 1e-9:
-        chord = distance * math.sin(0.5 * dyaw) / (0.5 * dyaw)
-    else:
-        chord = distance
+    chord = distance * math.sin(0.5 * dyaw) / (0.5 * dyaw) if abs(dyaw) > 1e-9 else distance
     mid = yaw + 0.5 * dyaw
-    return np.array([x + chord * math.cos(mid), y + chord * math.sin(mid), z, yaw + dyaw, v_end])
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), z, yaw + dyaw, v_end
 
 
 class UnicycleCar:
@@ -88,42 +91,57 @@ class UnicycleCar:
         physics_per_control: int,
         rng: np.random.Generator,
     ) -> None:
-        self._state = np.asarray(start, dtype=float).copy()
-        if self._state.shape != (CAR_DIM,):
+        start = np.asarray(start, dtype=float)
+        if start.shape != (CAR_DIM,):
             raise ValueError("car start state must be [x y z yaw v]")
+        self._x, self._y, self._z, self._yaw, self._v = (float(c) for c in start)
         self.program = program
         self._dt = physics_dt
+        self._n = physics_per_control
         self._sigma = math.sqrt(process_noise / physics_per_control) if process_noise > 0 else 0.0
         self._rng = rng
+        self._noise = np.zeros((0, CAR_DIM))  # the current control period's noise, one row per physics step
+        self._k = 0
+        self._steps = 0
         self.time = 0.0
 
     @property
     def state(self) -> FloatArray:
-        return self._state.copy()
+        """``[x y z yaw v]`` with yaw continuous (not wrapped)."""
+        return np.array([self._x, self._y, self._z, self._yaw, self._v])
 
     @property
     def position(self) -> FloatArray:
-        return self._state[CAR_POS].copy()
+        return np.array([self._x, self._y, self._z])
 
     @property
     def yaw(self) -> float:
-        return wrap_angle(float(self._state[CAR_YAW]))
+        return wrap_angle(self._yaw)
 
     @property
     def speed(self) -> float:
-        return float(self._state[CAR_SPEED])
+        return self._v
 
     @property
     def velocity(self) -> FloatArray:
         """True world velocity vector (m/s)."""
-        yaw, v = self._state[CAR_YAW], self._state[CAR_SPEED]
-        return np.array([v * math.cos(yaw), v * math.sin(yaw), 0.0])
+        return np.array([self._v * math.cos(self._yaw), self._v * math.sin(self._yaw), 0.0])
+
+    def pose(self) -> tuple[float, float, float, float]:
+        """(x, y, z, yaw) as floats, for writing the mocap body every physics step."""
+        return self._x, self._y, self._z, self._yaw
 
     def advance(self) -> None:
         """One physics step."""
         yaw_rate, accel = self.program.inputs_at(self.time)
-        self._state = unicycle_step(self._state, yaw_rate, accel, self._dt)
+        x, y, z, yaw, v = _step(self._x, self._y, self._z, self._yaw, self._v, yaw_rate, accel, self._dt)
         if self._sigma > 0.0:
-            self._state += self._rng.normal(0.0, self._sigma, CAR_DIM)
-            self._state[CAR_SPEED] = max(0.0, self._state[CAR_SPEED])
-        self.time += self._dt
+            if self._k >= len(self._noise):  # one draw per control period, a row per physics step
+                self._noise = self._rng.normal(0.0, self._sigma, (self._n, CAR_DIM))
+                self._k = 0
+            w = self._noise[self._k]
+            self._k += 1
+            x, y, z, yaw, v = x + w[0], y + w[1], z + w[2], yaw + w[3], max(0.0, v + w[4])
+        self._x, self._y, self._z, self._yaw, self._v = x, y, z, yaw, v
+        self._steps += 1
+        self.time = self._steps * self._dt

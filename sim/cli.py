@@ -127,18 +127,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     if rrd is not None and rrd.suffix != ".rrd":
         raise ConfigError("a recording path must end in .rrd", source=str(rrd))
     parts = build(scenario)
-    if not args.quiet:
-        print(
-            f"running {scenario.label} seed {scenario.seed}: {scenario.duration_s:g} s simulated "
-            "(Ctrl-C stops it and keeps the outputs)",
-            flush=True,
-        )
     if rrd is not None:
         from sim.recording import RerunRecorder
 
         recorder: Any = RerunRecorder(rrd, f"{scenario.label}-seed{scenario.seed}")
     else:
         recorder = NullRecorder()
+    if not args.quiet:
+        print(
+            f"running {scenario.label} seed {scenario.seed}: {scenario.duration_s:g} s simulated "
+            "(Ctrl-C stops it and keeps the outputs)",
+            flush=True,
+        )
     trace, outcome = run(parts, recorder)
     metrics = compute(trace, outcome, scenario.label, scenario.seed)
     if args.metrics is not None:

@@ -120,7 +120,7 @@ class NullRecorder:
 def divergence(parts: Parts, position: FloatArray, quat: FloatArray, target: FloatArray) -> str | None:
     """Why the quad counts as lost, or ``None``."""
     cfg = parts.config
-    if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quat))):
+    if not math.isfinite(float(position.sum()) + float(quat.sum())):
         return "non-finite quad state"
     if parts.world.unstable():
         return "non-finite quad state: MuJoCo met NaN/Inf and reset the simulation"
@@ -214,7 +214,8 @@ def run(parts: Parts, recorder: Recorder | None = None) -> tuple[Trace, Outcome]
             t7 = clock()
             for _ in range(n_phys):
                 car.advance()
-                world.set_car_pose(car.position, car.yaw)
+                x_c, y_c, z_c, yaw_c = car.pose()
+                world.set_car_pose((x_c, y_c, z_c), yaw_c)
                 world.step()
             t8 = clock()
             stage["physics"] += (t1 - t0) + (t8 - t7)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from control.airframe import Airframe
 from sim.paths import SCENE_XML
-from sim.transforms import FloatArray, quat_to_rpy, yaw_to_quat
+from sim.transforms import FloatArray, quat_to_rpy
 
 QUAD_BODY = "quad"
 QUAD_JOINT = "quad_root"
@@ -155,7 +156,10 @@ class World:
         self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
         self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
         self._car_mocap = model.body(CAR_BODY).mocapid[0]
+        self._mocap_pos = self.data.mocap_pos[self._car_mocap]  # views into MuJoCo's arrays
+        self._mocap_quat = self.data.mocap_quat[self._car_mocap]
         self._camera = model.camera(CAMERA).id
+        self._instability = [self.data.warning[int(w)] for w in _INSTABILITY_WARNINGS]
         self.reset_to_keyframe("hover")
 
     @property
@@ -189,16 +193,17 @@ class World:
         self.data.ctrl[self._actuators] = applied
         return applied
 
-    def set_car_pose(self, position_m: FloatArray, yaw_rad: float) -> None:
-        self.data.mocap_pos[self._car_mocap] = position_m
-        self.data.mocap_quat[self._car_mocap] = yaw_to_quat(yaw_rad)
+    def set_car_pose(self, position_m: FloatArray | tuple[float, float, float], yaw_rad: float) -> None:
+        self._mocap_pos[:] = position_m
+        q = self._mocap_quat
+        q[0], q[1], q[2], q[3] = math.cos(0.5 * yaw_rad), 0.0, 0.0, math.sin(0.5 * yaw_rad)
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
 
     def unstable(self) -> bool:
         """True once MuJoCo has met a NaN, infinite or huge state and reset the simulation."""
-        return any(self.data.warning[int(w)].number > 0 for w in _INSTABILITY_WARNINGS)
+        return any(w.number > 0 for w in self._instability)
 
     def quad_state(self) -> QuadState:
         qpos = self.data.qpos[self._qpos : self._qpos + 7]

@@ -206,3 +206,18 @@ def test_failed_solve_falls_back_never_nan(airframe) -> None:
     res = fresh.solve(hover_state((3.0, 0, 1)), ref)
     assert res.fallback == "hover"
     np.testing.assert_allclose(res.thrusts, airframe.weight_n / 4)
+
+
+def test_ctrl_c_caught_by_osqp_is_raised(airframe) -> None:
+    """OSQP handles SIGINT inside its C loop and returns status 'interrupted'; the MPC must not swallow it."""
+    mpc = LinearMPC(airframe, MPCConfig(), DT)
+    real_solve = mpc._solver.solve
+
+    def interrupted(**kwargs):
+        result = real_solve(**kwargs)
+        result.info.status_val = 10  # osqp.SolverStatus.OSQP_SIGINT
+        return result
+
+    mpc._solver.solve = interrupted
+    with pytest.raises(KeyboardInterrupt):
+        mpc.solve(hover_state(), still_reference(mpc, (0.0, 0.0, 1.0)))
