@@ -52,6 +52,12 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
     view.add_argument("rrd", type=Path)
 
+    render = sub.add_parser("render", help="render a PNG of a scenario at a time (MuJoCo, offscreen)")
+    render.add_argument("scenario", type=Path)
+    render.add_argument("--time", type=float, default=None, help="seconds into the run (default: the end)")
+    render.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    render.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
     sub.add_parser("schema", help="print the scenario JSON Schema")
 
     check = sub.add_parser("check", help="validate scenario files without running them")
@@ -186,6 +192,29 @@ def cmd_view(args: argparse.Namespace) -> int:
     return subprocess.call(command)
 
 
+def cmd_render(args: argparse.Namespace) -> int:
+    from sim.factory import build
+    from sim.loop import run
+    from sim.render import render_frame, save_png
+    from sim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.overrides)
+    if args.time is not None and not 0.0 <= args.time <= scenario.duration_s:
+        raise ConfigError(f"must be within the run, 0 to {scenario.duration_s:g} s", source="--time")
+    if args.out.suffix.lower() != ".png" or _same_file(args.out, args.scenario):
+        raise ConfigError("the output must be a new .png file", source=str(args.out))
+    if args.time is not None:
+        scenario = scenario.model_copy(update={"duration_s": max(args.time, 0.02)})
+    parts = build(scenario)
+    trace, outcome = run(parts)
+    if trace.steps == 0:
+        print(f"quadtrack: nothing to render: the run ended at once ({outcome.reason})", file=sys.stderr)
+        return EXIT_STATUS
+    save_png(render_frame(parts, trace, trace.steps - 1), args.out)
+    print(f"{args.out}: {scenario.label} at t = {trace.t[trace.steps - 1]:.2f} s ({outcome.status})")
+    return EXIT_OK
+
+
 def cmd_schema(_: argparse.Namespace) -> int:
     from sim.scenario import Scenario
 
@@ -214,7 +243,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return run_bench(args)
 
 
-COMMANDS = {"run": cmd_run, "view": cmd_view, "schema": cmd_schema, "check": cmd_check, "bench": cmd_bench}
+COMMANDS = {
+    "run": cmd_run,
+    "view": cmd_view,
+    "render": cmd_render,
+    "schema": cmd_schema,
+    "check": cmd_check,
+    "bench": cmd_bench,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -167,3 +167,13 @@ def test_loop_deterministic_with_and_without_recording(tmp_path: Path) -> None:
     for key in ("tracking", "estimation", "prediction", "camera"):
         assert ma[key] == mb[key]
     np.testing.assert_array_equal(a.view("quad_pos"), b.view("quad_pos"))
+
+
+def test_render_writes_a_picture(tmp_path: Path) -> None:
+    import matplotlib.image
+
+    out = tmp_path / "frame.png"
+    assert main(["render", str(PAPER), "--time", "0.5", "--out", str(out)]) == 0
+    image = matplotlib.image.imread(out)
+    assert image.shape[:2] == (540, 960) and image.std() > 0.01  # a picture, not a blank frame
+    assert main(["render", str(PAPER), "--time", "99", "--out", str(out)]) == 2

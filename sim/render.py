@@ -1,0 +1,39 @@
+"""Offscreen pictures of a run with MuJoCo's renderer (``MUJOCO_GL=egl`` on a machine without a display)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from sim.factory import Parts
+from sim.loop import Trace
+from sim.transforms import FloatArray
+
+
+def render_frame(parts: Parts, trace: Trace, step: int, size: tuple[int, int] = (540, 960)) -> FloatArray:
+    """An RGB image (H, W, 3) of the world at ``step``: quad and car placed from the trace, seen from behind
+    and above the pair."""
+    world = parts.world
+    model, data = world.model, world.data
+    world.set_quad_pose(trace.quad_pos[step], trace.quad_quat[step])
+    world.set_car_pose(trace.car_pos[step], float(trace.car_yaw[step]))
+    mujoco.mj_forward(model, data)
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = 0.5 * (trace.quad_pos[step] + trace.car_pos[step])
+    camera.distance = 2.6
+    camera.azimuth = float(np.degrees(trace.car_yaw[step])) + 150.0
+    camera.elevation = -6.0
+    height, width = size
+    with mujoco.Renderer(model, height, width) as renderer:
+        renderer.update_scene(data, camera)
+        return np.asarray(renderer.render())
+
+
+def save_png(image: FloatArray, path: Path) -> None:
+    import matplotlib.image
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    matplotlib.image.imsave(path, image)
