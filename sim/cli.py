@@ -259,7 +259,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_INPUT
-    os.environ.setdefault("MUJOCO_GL", "egl")
     # The loop's matrices are tiny: BLAS threads only contend with the bench's worker processes.
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")

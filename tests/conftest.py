@@ -1,3 +1,10 @@
+import os
+
+# MuJoCo picks its OpenGL backend when first imported: choose EGL (offscreen) before anything imports it, as
+# ``sim/__init__.py`` does for the CLI (tests import mujoco directly, sometimes before sim).
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
 import mujoco
 import numpy as np
 import pytest
