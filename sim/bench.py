@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from sim.errors import ConfigError
-from sim.metrics import write_atomic
+from sim.metrics import failed, write_atomic
 from sim.scenario import load_scenario, read_yaml
 
 # Estimator/predictor variants compared by ``--variants`` (the default configuration is the plain run).
@@ -126,7 +126,7 @@ def run_job(job: Job) -> dict[str, Any]:
         trace, outcome = run(parts, recorder)
         metrics = compute(trace, outcome, job.label, job.seed)
     except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
-        metrics = _error_metrics(job, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
+        metrics = failed(job.label, job.seed, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
         return {"job": job, "metrics": metrics}
     result: dict[str, Any] = {"job": job, "metrics": metrics}
     if job.keep_trace:
@@ -142,32 +142,6 @@ def run_job(job: Job) -> dict[str, Any]:
                 "quad": trace.view("quad_pos").copy(),
             }
     return result
-
-
-def _error_metrics(job: Job, reason: str, wall: float) -> dict[str, Any]:
-    return {
-        "scenario": job.label,
-        "seed": job.seed,
-        "status": "error",
-        "reason": reason,
-        "sim_time_s": 0.0,
-        "wall_time_s": wall,
-        "realtime_factor": None,
-        "tracking": dict.fromkeys(
-            (
-                "pos_rmse_m",
-                "pos_rmse_steady_m",
-                "pos_err_max_steady_m",
-                "vel_rmse_steady_mps",
-                "pos_err_final_m",
-                "settle_time_s",
-            )
-        ),
-        "estimation": dict.fromkeys(("pos_rmse_m", "yaw_rmse_rad", "speed_rmse_mps")),
-        "prediction": {"pos_rmse_horizon_m": None},
-        "solver": {"solves": 0, "not_solved": 0, "solve_ms_median": None, "solve_ms_p99": None, "iters_max": 0},
-        "camera": {"measurements": 0, "dropped": 0, "rejected": 0},
-    }
 
 
 def _worker_init() -> None:
@@ -257,7 +231,10 @@ def run_bench(args: argparse.Namespace) -> int:
         print(f"figure: {f}")
     if interrupted:
         return 130
-    code = 0
+    errors = [m for c in collected.values() for m in c.metrics if m["status"] == "error"]
+    for m in errors:
+        print(f"RUN FAILED: {m['scenario']} seed {m['seed']}: {m['reason']}", file=sys.stderr)
+    code = 1 if errors else 0  # a crash inside a run is a bug; a diverged run is a benchmark result
     if baseline is not None:
         failures = check(baseline, collected, str(args.check))
         for line in failures:

@@ -18,11 +18,16 @@ from typing import Literal, Protocol
 import numpy as np
 
 from control.model import state_vector
-from control.mpc import Reference
+from control.mpc import MPCResult, Reference
+from estimation.estimator import CarEstimate
 from sim.factory import Parts
 from sim.transforms import FloatArray
+from sim.world import QuadState
 
 Status = Literal["ok", "diverged", "interrupted"]
+# Wall time of each part of a control step. "allocation" is applying the rotor commands to MuJoCo (the 4x4
+# wrench-to-thrust map itself is inside the MPC's solve, which returns thrusts); "recording" is the trace
+# logging in the loop plus the recorder's work after it.
 STAGES = ("physics", "camera", "estimation", "prediction", "mpc", "allocation", "recording")
 
 
@@ -165,7 +170,6 @@ def run(parts: Parts, recorder: Recorder | None = None) -> tuple[Trace, Outcome]
     hold_yaw = float(start_state.rpy_rad[2])
     clock = time.perf_counter
     wall0 = clock()
-    k = 0
     try:
         for k in range(cfg.steps):
             t = k * dt
@@ -243,7 +247,7 @@ def run(parts: Parts, recorder: Recorder | None = None) -> tuple[Trace, Outcome]
     t_rec = clock()
     with finishing():
         recorder.record(trace, outcome, parts)
-    stage["recording"] += clock() - t_rec
+    stage["recording"] += clock() - t_rec  # the same dict as outcome.stage_s: the metrics include it
     return trace, outcome
 
 
@@ -261,7 +265,20 @@ def finishing() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
-def _log(trace, k, t, quad, car_pos, car_vel, car_yaw, car_speed, target, estimate, result, applied) -> None:  # type: ignore[no-untyped-def]
+def _log(
+    trace: Trace,
+    k: int,
+    t: float,
+    quad: QuadState,
+    car_pos: FloatArray,
+    car_vel: FloatArray,
+    car_yaw: float,
+    car_speed: float,
+    target: FloatArray,
+    estimate: CarEstimate | None,
+    result: MPCResult,
+    applied: FloatArray,
+) -> None:
     trace.t[k] = t
     trace.quad_pos[k] = quad.position_m
     trace.quad_vel[k] = quad.velocity_mps

@@ -20,6 +20,36 @@ SETTLE_M = 0.10
 SCHEMA_VERSION = 1
 
 
+TRACKING_KEYS = (
+    "pos_rmse_m",
+    "pos_rmse_steady_m",
+    "pos_err_max_steady_m",
+    "vel_rmse_steady_mps",
+    "pos_err_final_m",
+    "settle_time_s",
+)
+ESTIMATION_KEYS = ("pos_rmse_m", "yaw_rmse_rad", "speed_rmse_mps")
+
+
+def failed(scenario: str, seed: int, reason: str, wall_time_s: float) -> dict[str, Any]:
+    """The metrics of a run that could not produce any (an error inside it): status ``error``, nulls."""
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "scenario": scenario,
+        "seed": seed,
+        "status": "error",
+        "reason": reason,
+        "sim_time_s": 0.0,
+        "wall_time_s": wall_time_s,
+        "realtime_factor": None,
+        "tracking": dict.fromkeys(TRACKING_KEYS),
+        "estimation": dict.fromkeys(ESTIMATION_KEYS),
+        "prediction": {"pos_rmse_horizon_m": None},
+        "solver": {"solves": 0, "not_solved": 0, "solve_ms_median": None, "solve_ms_p99": None, "iters_max": 0},
+        "camera": {"measurements": 0, "dropped": 0, "rejected": 0},
+    }
+
+
 def _rms(x: np.ndarray) -> float | None:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else None
 

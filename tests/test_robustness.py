@@ -480,3 +480,24 @@ def test_same_seed_same_metrics_in_process_across_workers_and_with_recording(tmp
         remote[(m["scenario"], m["seed"])] = _strip(m)
     assert remote == local
     assert len(list((out / "rrd").glob("*.rrd"))) == 4
+
+
+def test_a_run_that_crashes_is_recorded_and_the_suite_goes_on(tmp_path: Path, monkeypatch, capsys) -> None:
+    import sim.factory
+
+    real_build = sim.factory.build
+
+    def build_or_crash(scenario, rng=None):
+        if scenario.seed == 1:
+            raise RuntimeError("injected failure")
+        return real_build(scenario, rng)
+
+    monkeypatch.setattr(sim.factory, "build", build_or_crash)
+    out = tmp_path / "bench"
+    code = main(["bench", str(PAPER), "--trials", "3", "--jobs", "1", "--out", str(out), "--set", "duration_s=1.0"])
+    assert code == 1
+    rows = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
+    assert [r["status"] for r in rows] == ["ok", "error", "ok"]
+    assert rows[1]["reason"] == "RuntimeError: injected failure" and rows[1]["tracking"]["pos_rmse_m"] is None
+    assert "RUN FAILED: paper-straight-1.25 seed 1" in capsys.readouterr().err
+    assert "seed 1: error (RuntimeError: injected failure)" in (out / "summary.md").read_text()
