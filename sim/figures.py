@@ -36,20 +36,35 @@ class TopView:
 
 
 def tracking_error_figure(curves: Sequence[ErrorCurves], path: Path, title: str) -> None:
-    """Fig. 3: mean |e(t)| with a +-1 std band over the trials, one curve per scenario."""
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=120)
+    """Fig. 3: mean |e(t)| with a +-1 std band over the trials, one curve per scenario; the left panel shows the
+    whole run, the right one the second half (the "steady" part of the metrics) at a readable scale."""
+    fig, (full, steady) = plt.subplots(1, 2, figsize=(12, 4.5), dpi=110, gridspec_kw={"width_ratios": [1, 1]})
+    top = 0.0
     for c in curves:
         mean, std = c.norms.mean(axis=0), c.norms.std(axis=0)
-        (line,) = ax.plot(c.t, mean, label=f"{c.label} ({c.norms.shape[0]} trials)", lw=1.6)
-        ax.fill_between(c.t, np.maximum(mean - std, 1e-4), mean + std, color=line.get_color(), alpha=0.25, lw=0)
-    ax.set_yscale("log")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("position tracking error |e| (m)")
-    ax.set_title(title)
-    ax.axhline(0.10, color="0.5", ls="--", lw=0.8)
-    ax.text(ax.get_xlim()[1], 0.10, " settle band 0.10 m", va="bottom", ha="right", fontsize=8, color="0.4")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+        half = len(c.t) // 2
+        top = max(top, float(np.max(mean[half:] + std[half:])))
+        for ax, sl in ((full, slice(None)), (steady, slice(half, None))):
+            (line,) = ax.plot(c.t[sl], mean[sl], lw=1.4, label=f"{c.label} ({c.norms.shape[0]} trials)")
+            ax.fill_between(
+                c.t[sl],
+                np.maximum(mean[sl] - std[sl], 0.0),
+                mean[sl] + std[sl],
+                color=line.get_color(),
+                alpha=0.2,
+                lw=0,
+            )
+    for ax in (full, steady):
+        ax.set_xlabel("time (s)")
+        ax.axhline(0.10, color="0.5", ls="--", lw=0.8)
+        ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0.0)
+    full.set_ylabel("position tracking error |e| (m)")
+    full.set_title("whole run")
+    steady.set_title("second half (steady)")
+    steady.set_ylim(0.0, max(0.05, 1.1 * top))
+    steady.legend(fontsize=7, loc="upper right")
+    fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
