@@ -45,7 +45,12 @@ NOUT = OUTPUTS.size
 
 @dataclass(frozen=True)
 class OSQPSettings:
-    """The solver settings that matter here (see the benchmark ``benchmarks/mpc_solve.py``)."""
+    """The solver settings that matter here, measured with ``benchmarks/mpc_solve.py``.
+
+    The problem OSQP sees is normalized (cost) and Jacobi-scaled (variables), so 1e-3 tolerances are tight
+    in physical terms; termination is checked every 5 iterations (OSQP's default of 25 makes 25 the minimum);
+    rho adapts every 25 iterations; each solve is warm-started from the previous plan shifted by one step.
+    """
 
     eps_abs: float = 1e-3
     eps_rel: float = 1e-3
@@ -77,9 +82,12 @@ class MPCConfig:
         ceiling_m: highest allowed altitude (soft).
         speed_limit_mps: optional bound on each world velocity component (soft).
         slack_penalty: linear (exact-penalty) cost per unit of slack, per family [tilt, floor, ceiling,
-            speed]; large enough that a feasible plan never uses a slack.
-        slack_quadratic: the small quadratic term on the slacks that keeps the QP strictly convex.
+            speed], in units of the normalized cost. With ``slack_quadratic`` it holds the limits to within
+            0.5 deg of tilt and 1 cm of altitude on the aggressive tests (tests/test_control.py); larger
+            values make ADMM converge far more slowly.
+        slack_quadratic: the quadratic term on the slacks (strict convexity, and it stiffens the limits).
         relinearize_deg: relinearize about the current heading when it drifts this far from the model's.
+        normalize_cost: divide the cost by P * max(position_weight) so that the duals are O(1).
     """
 
     horizon: int = 30
