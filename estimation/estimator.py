@@ -61,6 +61,8 @@ class EstimatorConfig:
         history_s: how far back a late frame may be applied; older frames are dropped and counted.
         reset_after_rejections: this many consecutive gated-out frames mean the track is lost (the filter
             has drifted away, not the camera): the filter is re-initialized from the next frame.
+        confirm_frames: a track is young until it has accepted this many frames; a young track that gates
+            out a frame is re-initialized at the next one (its first frame may itself have been an outlier).
     """
 
     kind: EstimatorKind = "imm"
@@ -77,6 +79,7 @@ class EstimatorConfig:
     imm_switch_prob: float = 0.02
     history_s: float = 1.0
     reset_after_rejections: int = 5
+    confirm_frames: int = 3
 
     def __post_init__(self) -> None:
         if self.inputs == "known" and self.kind != "paper":
@@ -147,6 +150,7 @@ class CarEstimator:
         self._filter: ModelEKF | HeadingIMM | None = None
         self._history: deque[_Entry] = deque(maxlen=max(2, math.ceil(config.history_s / dt) + 1))
         self.t: float | None = None
+        self._track_frames = 0  # frames accepted since the filter was (re-)initialized
         self.stats = EstimatorStats()
 
     # -- construction -------------------------------------------------------------------------------
@@ -216,6 +220,7 @@ class CarEstimator:
                 return None
             self._filter = self._initialize(np.asarray(z, dtype=float))
             self.stats.updates += 1
+            self._track_frames = 1
             # a late first frame: start at its capture time and carry it forward to now
             steps = max(0, round((t - t_capture) / self.dt))
             self._history.append(_Entry(t - steps * self.dt, None, None, self._filter.get_state()))
@@ -224,7 +229,9 @@ class CarEstimator:
                 self._filter.predict(u)
                 self._history.append(_Entry(t - (i - 1) * self.dt, u, None, self._filter.get_state()))
             return self.estimate()
-        if z is not None and self.stats.consecutive_rejections >= self.config.reset_after_rejections:
+        young = self._track_frames < self.config.confirm_frames
+        limit = 1 if young else self.config.reset_after_rejections
+        if z is not None and self.stats.consecutive_rejections >= limit:
             # the track is lost: start again from this frame
             self.stats.resets += 1
             self.stats.consecutive_rejections = 0
@@ -266,6 +273,7 @@ class CarEstimator:
         if not replay:
             self.stats.updates += 1
             self.stats.consecutive_rejections = 0
+            self._track_frames += 1
         return z
 
     def _distance(self, z: FloatArray, x: FloatArray, p: FloatArray) -> tuple[float, FloatArray]:

@@ -218,3 +218,19 @@ def test_frames_older_than_the_history_are_dropped_and_counted() -> None:
     after = est.estimate()
     assert before is not None and after is not None
     assert after.position[0] == pytest.approx(before.position[0])
+
+
+def test_an_outlier_as_the_first_frame_is_dropped_at_once() -> None:
+    """The track starts from a 1 m outlier. The next frame still passes the gate (the unknown initial speed
+    makes the prediction wide) and drags the estimate; the one after is gated out, and because the track is
+    young the next frame restarts it, 0.3 s after the outlier instead of 5 rejections (1.4 s) later."""
+    start, program = syn.straight(1.25)
+
+    def first_is_outlier(k: int, t: float, z: np.ndarray) -> np.ndarray:
+        return z + np.array([1.0, 0.0, 0.0, 0.0]) if k == 0 else z
+
+    run = syn.run(start, program, EstimatorConfig(), seconds=4.0, seed=3, measurement_filter=first_is_outlier)
+    stats = run.estimator.stats
+    assert stats.rejected == 1 and stats.resets == 1
+    err = [np.linalg.norm(e.position - run.truth[k, :3]) for k, e in enumerate(run.estimates)]
+    assert err[0] > 0.9 and err[15] < 0.05 and max(err[25:]) < 0.05  # restarted at 0.3 s, speed known by 0.5 s
