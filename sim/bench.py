@@ -56,7 +56,6 @@ class Job:
     trial: int
     label: str
     rrd: str | None
-    keep_trace: bool
 
 
 @dataclass
@@ -100,7 +99,7 @@ def plan(args: argparse.Namespace) -> list[Job]:
             for trial in range(args.trials):
                 seed = scenario.seed + trial
                 rrd = str(out / "rrd" / f"{_safe(label)}-seed{seed}.rrd") if args.rrd else None
-                jobs.append(Job(str(path), overrides, seed, trial, label, rrd, keep_trace=True))
+                jobs.append(Job(str(path), overrides, seed, trial, label, rrd))
     return jobs
 
 
@@ -128,19 +127,21 @@ def run_job(job: Job) -> dict[str, Any]:
     except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
         metrics = failed(job.label, job.seed, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
         return {"job": job, "metrics": metrics}
-    result: dict[str, Any] = {"job": job, "metrics": metrics}
-    if job.keep_trace:
-        err = trace.view("quad_pos") - trace.view("target")
-        result["t"] = trace.view("t").copy()
-        result["norm"] = np.linalg.norm(err, axis=1)
-        if job.trial == 0:
-            valid = trace.view("est_valid")
-            result["top"] = {
-                "car": trace.view("car_pos").copy(),
-                "measurements": np.array(trace.meas_z).reshape(-1, 4),
-                "estimate": trace.view("est_pos")[valid].copy(),
-                "quad": trace.view("quad_pos").copy(),
-            }
+    err = trace.view("quad_pos") - trace.view("target")
+    result: dict[str, Any] = {
+        "job": job,
+        "metrics": metrics,
+        "t": trace.view("t").copy(),
+        "norm": np.linalg.norm(err, axis=1),
+    }
+    if job.trial == 0:
+        valid = trace.view("est_valid")
+        result["top"] = {
+            "car": trace.view("car_pos").copy(),
+            "measurements": np.array(trace.meas_z).reshape(-1, 4),
+            "estimate": trace.view("est_pos")[valid].copy(),
+            "quad": trace.view("quad_pos").copy(),
+        }
     return result
 
 
