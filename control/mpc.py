@@ -430,10 +430,6 @@ class LinearMPC:
         h = self._m.hessian[: self.n_u, : self.n_u]
         return np.asarray(np.linalg.solve(h, -q[: self.n_u]), dtype=float)
 
-    @property
-    def hover_thrusts(self) -> FloatArray:
-        return self._hover_thrusts.copy()
-
 
 def _reference_finite(ref: Reference) -> bool:
     return bool(

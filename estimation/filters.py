@@ -101,10 +101,6 @@ class HeadingIMM(IMMEstimator):
         super()._compute_state_estimate()
         self.x[YAW] = wrap(float(self.x[YAW]))
 
-    @property
-    def dt(self) -> float:
-        return float(self.filters[0].dt)
-
     def get_state(self) -> tuple[list[tuple[FloatArray, FloatArray]], FloatArray]:
         return [f.get_state() for f in self.filters], self.mu.copy()
 

@@ -60,7 +60,6 @@ class Trace:
     est_speed: FloatArray = field(init=False)
     est_cov: FloatArray = field(init=False)
     pred_car: FloatArray = field(init=False)
-    pred_model: np.ndarray = field(init=False)
     plan: FloatArray = field(init=False)
     wrench: FloatArray = field(init=False)
     thrusts: FloatArray = field(init=False)
@@ -83,7 +82,6 @@ class Trace:
         self.est_yaw, self.est_speed = np.full(k, np.nan), np.full(k, np.nan)
         self.est_cov = np.full((k, 3, 3), np.nan)
         self.pred_car = np.full((k, p, 3), np.nan)
-        self.pred_model = np.zeros(k, dtype=bool)  # True where the predictor fell back to the model
         self.plan = np.full((k, p, 3), np.nan)
         self.wrench, self.thrusts = np.full((k, 4), np.nan), np.full((k, 4), np.nan)
         self.solved = np.zeros(k, dtype=bool)
@@ -204,7 +202,6 @@ def run(parts: Parts, recorder: Recorder | None = None) -> tuple[Trace, Outcome]
                     pred.positions[:, 2] + cfg.floor_above_car_m,
                 )
                 trace.pred_car[k] = pred.positions
-                trace.pred_model[k] = pred.source == "model"
             else:
                 reference = hold
             t4 = clock()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -209,6 +210,7 @@ def test_valid_scenarios_always_load(data: dict) -> None:
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(valid_scenarios, st.data())
 def test_broken_scenarios_always_give_the_clean_error(data: dict, draw) -> None:
+    data = copy.deepcopy(data)  # the strategies share their sampled dicts between examples: never mutate those
     # break it: replace, delete or add one value somewhere in the tree
     node, path = data, []
     while isinstance(node, dict) and node and draw.draw(st.booleans()):
