@@ -177,3 +177,26 @@ def test_render_writes_a_picture(tmp_path: Path) -> None:
     image = matplotlib.image.imread(out)
     assert image.shape[:2] == (540, 960) and image.std() > 0.01  # a picture, not a blank frame
     assert main(["render", str(PAPER), "--time", "99", "--out", str(out)]) == 2
+
+
+def test_schema_check_and_view_verbs(tmp_path: Path, capsys) -> None:
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert set(schema["required"]) == {"seed", "duration_s"}
+    assert {"rates_hz", "car", "camera", "quad"} <= set(schema["properties"])
+    files = sorted(SCENARIOS.rglob("*.yaml"))
+    assert len(files) >= 13
+    assert main(["check", *map(str, files)]) == 0
+    assert capsys.readouterr().out.count(": ok (") == len(files)
+    assert main(["view", str(tmp_path / "missing.rrd")]) == 2
+    assert "missing.rrd: no such recording" in capsys.readouterr().err
+
+
+def test_version_and_help(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.startswith("quadtrack 0.")
+    assert main([]) == 2
+    help_text = capsys.readouterr().out
+    for verb in ("run", "view", "render", "schema", "check", "bench"):
+        assert verb in help_text
