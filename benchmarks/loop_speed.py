@@ -1,6 +1,7 @@
 """Speed of the whole loop on one process: prints, in one run, the wall time of the full loop with Rerun
-recording, the same loop without recording, and MuJoCo physics alone for the same simulated time, with the
-per-stage breakdown. Medians over ``--repeats`` runs.
+recording (the file written), the same loop without recording, and MuJoCo physics alone for the same
+simulated time, with the per-stage breakdown. Medians over ``--repeats`` runs. This is a shared 2-core
+virtual machine: figures move by +-30 % between runs minutes apart, the ratios much less.
 
     python benchmarks/loop_speed.py [SCENARIO.yaml] [--repeats 5]
 """
@@ -38,23 +39,30 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
-    full, bare, phys = [], [], []
+    full, bare, phys, builds = [], [], [], []
     stages: dict[str, list[float]] = {s: [] for s in STAGES}
+    med = statistics.median
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeats):
             recorder = RerunRecorder(Path(tmp) / f"run{i}.rrd", "speed")
             t0 = time.perf_counter()
-            _, outcome = run(build(scenario), recorder)
-            full.append(time.perf_counter() - t0)
+            parts = build(scenario)
+            t1 = time.perf_counter()
+            _, outcome = run(parts, recorder)
+            full.append(time.perf_counter() - t1)
+            builds.append(t1 - t0)
             for s in STAGES:
                 stages[s].append(outcome.stage_s[s])
+            parts = build(scenario)
             t0 = time.perf_counter()
-            run(build(scenario))
+            run(parts)
             bare.append(time.perf_counter() - t0)
             phys.append(physics_only(scenario.rates_hz.physics, scenario.duration_s))
     sim_s = scenario.duration_s
-    med = statistics.median
-    print(f"loop speed: {scenario.label}, {sim_s:g} s simulated, median of {args.repeats} runs (build included)")
+    print(
+        f"loop speed: {scenario.label}, {sim_s:g} s simulated, median of {args.repeats} runs; building the "
+        f"parts (model, MPC matrices, OSQP setup) takes {med(builds):.3f} s more and is not included"
+    )
     print(f"{'':34s}{'wall s':>9s}{'x real time':>13s}")
     for label, values in (
         ("full loop with recording", full),
