@@ -11,6 +11,7 @@ import os
 import tempfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -124,7 +125,8 @@ def _shapes(rec: rr.RecordingStream, root: str, shapes: list[GeomShape]) -> None
             )
         elif s.kind == "capsule":
             # MuJoCo's capsule is centred on its frame along z; Rerun's starts at its translation
-            rot = _rotate(s.quat_wxyz, np.array([0.0, 0.0, -s.size[1]]))
+            rot = np.zeros(3)
+            mujoco.mju_rotVecQuat(rot, np.array([0.0, 0.0, -s.size[1]]), s.quat_wxyz)
             rec.log(
                 path,
                 rr.Capsules3D(
@@ -143,18 +145,6 @@ def _shapes(rec: rr.RecordingStream, root: str, shapes: list[GeomShape]) -> None
                 rr.Ellipsoids3D(half_sizes=[half], centers=[s.pos], quaternions=[q], colors=[color], fill_mode="solid"),
                 static=True,
             )
-
-
-def _rotate(wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
-    w, x, y, z = wxyz
-    r = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    return np.asarray(r @ v)
 
 
 def _scalars(rec: rr.RecordingStream, path: str, times: list[rr.TimeColumn], values: np.ndarray) -> None:
@@ -293,22 +283,7 @@ def _ellipsoids(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vals, vecs = np.linalg.eigh(cov)
     vecs = np.where(np.linalg.det(vecs)[:, None, None] < 0, vecs * np.array([1, 1, -1]), vecs)
     half = 2.0 * np.sqrt(np.maximum(vals, 1e-12))
-    quats = np.array([_mat_to_xyzw(v) for v in vecs])
-    return half, quats
-
-
-def _mat_to_xyzw(m: np.ndarray) -> np.ndarray:
-    tr = np.trace(m)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    return np.array(q)
+    quats = np.empty((len(vecs), 4))
+    for i, v in enumerate(vecs):
+        mujoco.mju_mat2Quat(quats[i], np.ascontiguousarray(v).ravel())
+    return half, _xyzw(quats)

@@ -7,13 +7,11 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from estimation.models import wrap as wrap_angle  # one angle wrap for the whole project: (-pi, pi]
+
 FloatArray = NDArray[np.float64]
 
-
-def wrap_angle(angle: float) -> float:
-    """Wrap to (-pi, pi]."""
-    wrapped = math.remainder(angle, 2.0 * math.pi)
-    return math.pi if wrapped == -math.pi else wrapped
+__all__ = ["FloatArray", "quat_to_rpy", "rpy_to_quat", "wrap_angle", "yaw_to_quat"]
 
 
 def quat_to_rpy(quat_wxyz: FloatArray) -> FloatArray:

@@ -27,4 +27,4 @@ def test_only_one_module_imports_rerun() -> None:
         for p in (ROOT / folder).glob("*.py")
         if "import rerun" in p.read_text()
     ]
-    assert importers in ([], ["sim/recording.py"])
+    assert importers == ["sim/recording.py"]

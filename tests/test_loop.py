@@ -200,3 +200,24 @@ def test_version_and_help(capsys) -> None:
     help_text = capsys.readouterr().out
     for verb in ("run", "view", "render", "schema", "check", "bench"):
         assert verb in help_text
+
+
+def test_covariance_ellipsoids_point_along_the_principal_axes() -> None:
+    from sim.recording import _ellipsoids
+
+    angle = np.radians(30.0)
+    rot = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    cov = rot @ np.diag([0.04, 0.01, 0.0025]) @ rot.T
+    half, quats = _ellipsoids(cov[None])
+    x, y, z, w = quats[0]
+    # rotate each local axis by the quaternion: the axis with the largest half size is the 0.2 m direction
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    major = r[:, int(np.argmax(half[0]))]
+    assert sorted(half[0]) == pytest.approx([0.1, 0.2, 0.4])  # 2 sigma
+    assert abs(major @ rot[:, 0]) == pytest.approx(1.0)
