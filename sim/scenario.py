@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from control.mpc import MPCConfig
 from estimation.estimator import EstimatorConfig
 from sim.errors import ConfigError
+from sim.rates import Rates
 
 # Section defaults come from the parts' own configs, so the two cannot drift apart.
 _MPC = MPCConfig()
@@ -46,14 +47,10 @@ class RatesSection(Section):
 
     @model_validator(mode="after")
     def _divide(self) -> RatesSection:
-        if self.physics % self.control:
-            raise ValueError(
-                f"physics rate {self.physics} Hz is not an integer multiple of the control rate {self.control} Hz"
-            )
-        if self.control % self.camera:
-            raise ValueError(
-                f"control rate {self.control} Hz is not an integer multiple of the camera rate {self.camera} Hz"
-            )
+        try:
+            Rates(self.physics, self.control, self.camera)  # the one place the divisibility rule lives
+        except ConfigError as exc:
+            raise ValueError(exc.detail) from None
         return self
 
 
