@@ -33,8 +33,9 @@ POS = slice(0, 3)
 VEL = slice(3, 6)
 ATT = slice(6, 9)
 RATE = slice(9, 12)
+X, Y, Z = 0, 1, 2
+VX, VY, VZ = 3, 4, 5
 ROLL, PITCH, YAW = 6, 7, 8
-Z = 2
 THRUST = 0
 TORQUE = slice(1, 4)
 
@@ -52,10 +53,10 @@ def hover_continuous(airframe: Airframe, yaw: float) -> tuple[FloatArray, FloatA
     a = np.zeros((STATE_DIM, STATE_DIM))
     a[POS, VEL] = np.eye(3)
     a[ATT, RATE] = np.eye(3)
-    a[3, ROLL], a[3, PITCH] = g * s, g * c
-    a[4, ROLL], a[4, PITCH] = -g * c, g * s
+    a[VX, ROLL], a[VX, PITCH] = g * s, g * c
+    a[VY, ROLL], a[VY, PITCH] = -g * c, g * s
     b = np.zeros((STATE_DIM, INPUT_DIM))
-    b[5, THRUST] = 1.0 / airframe.mass_kg
+    b[VZ, THRUST] = 1.0 / airframe.mass_kg
     b[RATE, TORQUE] = np.diag(1.0 / airframe.inertia_kgm2)
     return a, b
 

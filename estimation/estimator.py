@@ -18,11 +18,14 @@ from scipy.stats import chi2
 
 from estimation.filters import HeadingIMM, ModelEKF, heading_residual
 from estimation.models import (
+    ACCEL,
     CTRA_DIM,
+    MEASURED,
     PAPER_DIM,
     POS,
     SPEED,
     YAW,
+    YAW_RATE,
     FloatArray,
     ManeuverNoise,
     ctra_f,
@@ -185,14 +188,14 @@ class CarEstimator:
     def _initialize(self, z: FloatArray) -> ModelEKF | HeadingIMM:
         c = self.config
         x0 = np.zeros(self.dim)
-        x0[:4] = z
-        x0[YAW] = wrap(float(z[3]))
+        x0[MEASURED] = z
+        x0[YAW] = wrap(float(x0[YAW]))
         p0 = np.zeros((self.dim, self.dim))
-        p0[:4, :4] = self._r
+        p0[MEASURED, MEASURED] = self._r
         p0[SPEED, SPEED] = c.initial_speed_std_mps**2
         if self.dim == CTRA_DIM:
-            p0[5, 5] = c.initial_yaw_rate_std_rps**2
-            p0[6, 6] = c.initial_accel_std_mps2**2
+            p0[YAW_RATE, YAW_RATE] = c.initial_yaw_rate_std_rps**2
+            p0[ACCEL, ACCEL] = c.initial_accel_std_mps2**2
         filt = self._make_filter()
         members = filt.filters if isinstance(filt, HeadingIMM) else [filt]
         for f in members:

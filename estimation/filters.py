@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter, IMMEstimator
 
-from estimation.models import YAW, FloatArray, measurement_matrix, wrap
+from estimation.models import MEAS_YAW, YAW, FloatArray, measurement_matrix, wrap
 
 _LOG_2PI = math.log(2.0 * math.pi)
 
@@ -23,7 +23,7 @@ InputTransitionFn = Callable[[FloatArray, float, FloatArray | None], FloatArray]
 def heading_residual(z: FloatArray, hx: FloatArray) -> FloatArray:
     """Eq. 9 with the heading difference wrapped to (-pi, pi]."""
     y = z - hx
-    y[3] = wrap(float(y[3]))
+    y[MEAS_YAW] = wrap(float(y[MEAS_YAW]))
     return y
 
 

@@ -26,6 +26,9 @@ X, Y, Z, YAW, SPEED, YAW_RATE, ACCEL = range(7)
 PAPER_DIM = 5
 CTRA_DIM = 7
 MEAS_DIM = 4  # [x, y, z, yaw]: position and heading, not speed (eqs. 7-8)
+MEASURED = slice(X, YAW + 1)  # the state components the camera measures, in measurement order
+MEAS_YAW = 3  # heading's place in the measurement [x, y, z, yaw]
+U_YAW_RATE, U_ACCEL = 0, 1  # the inputs u = [u1, u2] of eq. 3
 
 
 def wrap(angle: float) -> float:
@@ -48,8 +51,8 @@ def unicycle_f(x: FloatArray, dt: float, u: FloatArray | None = None) -> FloatAr
     out[X] += x[SPEED] * c * dt
     out[Y] += x[SPEED] * s * dt
     if u is not None:
-        out[YAW] += u[0] * dt
-        out[SPEED] += u[1] * dt
+        out[YAW] += u[U_YAW_RATE] * dt
+        out[SPEED] += u[U_ACCEL] * dt
     return out
 
 

@@ -109,6 +109,5 @@ class Camera:
         z[MEAS_YAW] = wrap_angle(pose.yaw_rad + noise[MEAS_YAW])
         if is_outlier:
             self.stats.outliers_injected += 1
-            z[0] += self.config.outlier_m * math.cos(direction)
-            z[1] += self.config.outlier_m * math.sin(direction)
+            z[MEAS_POS] += self.config.outlier_m * np.array([math.cos(direction), math.sin(direction), 0.0])
         self._pending.append(Measurement(t, t + self.config.latency_s, z, is_outlier))

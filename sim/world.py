@@ -13,6 +13,11 @@ from control.airframe import Airframe
 from sim.paths import SCENE_XML
 from sim.transforms import FloatArray, quat_to_rpy
 
+# MuJoCo's free joint: qpos = [position (3), quaternion wxyz (4)], qvel = [linear velocity in the world
+# frame (3), angular velocity in the body frame (3)].
+FREE_POS, FREE_QUAT = slice(0, 3), slice(3, 7)
+FREE_LINVEL, FREE_ANGVEL = slice(0, 3), slice(3, 6)
+
 QUAD_BODY = "quad"
 QUAD_JOINT = "quad_root"
 CAR_BODY = "car"
@@ -150,8 +155,9 @@ class World:
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
-        self._qpos = model.joint(QUAD_JOINT).qposadr[0]
-        self._qvel = model.joint(QUAD_JOINT).dofadr[0]
+        qpos_adr, dof_adr = model.joint(QUAD_JOINT).qposadr[0], model.joint(QUAD_JOINT).dofadr[0]
+        self._joint_qpos = self.data.qpos[qpos_adr : qpos_adr + 7]  # views into MuJoCo's arrays
+        self._joint_qvel = self.data.qvel[dof_adr : dof_adr + 6]
         self._actuators = np.array([model.actuator(n).id for n in ROTOR_ACTUATORS])
         self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
         self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
@@ -176,9 +182,9 @@ class World:
 
     def set_quad_pose(self, position_m: FloatArray, quat_wxyz: FloatArray) -> None:
         """Place the quad at rest at a pose (used at the start of a run)."""
-        self.data.qpos[self._qpos : self._qpos + 3] = position_m
-        self.data.qpos[self._qpos + 3 : self._qpos + 7] = quat_wxyz
-        self.data.qvel[self._qvel : self._qvel + 6] = 0.0
+        self._joint_qpos[FREE_POS] = position_m
+        self._joint_qpos[FREE_QUAT] = quat_wxyz
+        self._joint_qvel[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     def set_rotor_thrusts(self, thrusts_n: FloatArray) -> FloatArray:
@@ -206,15 +212,14 @@ class World:
         return any(w.number > 0 for w in self._instability)
 
     def quad_state(self) -> QuadState:
-        qpos = self.data.qpos[self._qpos : self._qpos + 7]
-        qvel = self.data.qvel[self._qvel : self._qvel + 6]
-        quat = qpos[3:7].copy()
+        qpos, qvel = self._joint_qpos, self._joint_qvel
+        quat = qpos[FREE_QUAT].copy()
         return QuadState(
-            position_m=qpos[0:3].copy(),
-            velocity_mps=qvel[0:3].copy(),
+            position_m=qpos[FREE_POS].copy(),
+            velocity_mps=qvel[FREE_LINVEL].copy(),
             quat_wxyz=quat,
             rpy_rad=quat_to_rpy(quat),
-            body_rates_rps=qvel[3:6].copy(),
+            body_rates_rps=qvel[FREE_ANGVEL].copy(),
         )
 
     def car_pose(self) -> CarPose:
