@@ -503,3 +503,39 @@ def test_a_run_that_crashes_is_recorded_and_the_suite_goes_on(tmp_path: Path, mo
     assert rows[1]["reason"] == "RuntimeError: injected failure" and rows[1]["tracking"]["pos_rmse_m"] is None
     assert "RUN FAILED: paper-straight-1.25 seed 1" in capsys.readouterr().err
     assert "seed 1: error (RuntimeError: injected failure)" in (out / "summary.md").read_text()
+
+
+def test_bench_check_names_every_scenario_and_metric_that_falls_short(tmp_path: Path, capsys) -> None:
+    baseline = tmp_path / "baseline.yaml"
+    baseline.write_text(
+        "scenarios:\n"
+        "  paper-straight-1.25:\n"
+        "    tracking.pos_rmse_steady_m: {max: 0.0001}\n"
+        "    camera.measurements: {min: 1000}\n"
+        "    solver.not_solved: {max: 0}\n"
+        "  no-such-scenario:\n"
+        "    tracking.pos_rmse_m: {max: 1.0}\n"
+    )
+    out = tmp_path / "bench"
+    code = main(
+        [
+            "bench",
+            str(PAPER),
+            "--trials",
+            "2",
+            "--jobs",
+            "1",
+            "--out",
+            str(out),
+            "--check",
+            str(baseline),
+            "--set",
+            "duration_s=2.0",
+        ]
+    )
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "CHECK FAILED: paper-straight-1.25: tracking.pos_rmse_steady_m = " in err and "> max 0.0001" in err
+    assert "CHECK FAILED: paper-straight-1.25: camera.measurements = 20 < min 1000" in err
+    assert "CHECK FAILED: no-such-scenario: no runs" in err
+    assert "solver.not_solved" not in err  # that bound is met
