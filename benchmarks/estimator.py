@@ -41,7 +41,7 @@ def trial(config: EstimatorConfig, kind: str, start: np.ndarray, program: CarPro
     car_rng, cam_rng = rng.spawn(2)
     car = UnicycleCar(start, program, 1e-6, DT / N_PHYS, N_PHYS, car_rng)
     est = CarEstimator(config, DT, inputs=program.inputs_at)
-    pred: Predictor = PolynomialPredictor(est) if kind == "polynomial" else ModelPredictor(est)
+    pred: Predictor = PolynomialPredictor(est) if kind == "polynomial" else ModelPredictor()
     steps = round(seconds / DT)
     h = round(HORIZON / DT)
     truth, made, step_us, fit_us = [], [], [], []

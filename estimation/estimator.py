@@ -32,7 +32,6 @@ from estimation.models import (
     ctra_jacobian,
     cv_f,
     cv_jacobian,
-    extrapolate,
     measurement_matrix,
     process_noise,
     unicycle_f,
@@ -321,10 +320,3 @@ class CarEstimator:
             P=self._filter.P.copy(),
             mode_probabilities=mu,
         )
-
-    def extrapolate(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The model's own noise-free prediction at ``times`` seconds ahead (see ``models.extrapolate``)."""
-        est = self.estimate()
-        if est is None:
-            raise RuntimeError("no estimate yet")
-        return extrapolate(est.x, times)

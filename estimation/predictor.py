@@ -42,10 +42,9 @@ class Predictor(Protocol):
 
 
 class ModelPredictor:
-    """Extrapolates the estimator's current state with its own motion model."""
+    """Extrapolates the latest estimate with its own motion model (its state layout says which)."""
 
-    def __init__(self, estimator: CarEstimator) -> None:
-        self._estimator = estimator
+    def __init__(self) -> None:
         self._last: CarEstimate | None = None
 
     def observe(self, estimate: CarEstimate) -> None:
@@ -112,7 +111,7 @@ class PolynomialPredictor:
         if order < 0 or r < 0 or lam < 0 or window_s <= 0:
             raise ValueError("order, r, lam must be >= 0 and window_s > 0")
         self.order, self.window_s, self.lam, self.r = order, window_s, lam, r
-        self._fallback = ModelPredictor(estimator)
+        self._fallback = ModelPredictor()
         n = max(order + 2, math.ceil(window_s / estimator.dt) + 1)
         self._t: deque[float] = deque(maxlen=n)
         self._p: deque[FloatArray] = deque(maxlen=n)
@@ -124,8 +123,8 @@ class PolynomialPredictor:
         self._p.append(estimate.position)
         self._yaw_now = estimate.yaw
 
-    def coefficients(self) -> tuple[FloatArray, float, float] | None:
-        """(coefficients (n+1, 3) in scaled time tau = (t - t_now) / T, t_now, T), or ``None`` if degenerate."""
+    def coefficients(self) -> tuple[FloatArray, float] | None:
+        """(coefficients (n+1, 3) in scaled time tau = (t - t_now) / T, T), or ``None`` if degenerate."""
         if len(self._t) < self.order + 1:
             return None
         t = np.fromiter(self._t, dtype=float)
@@ -135,14 +134,14 @@ class PolynomialPredictor:
             return None
         tau = (t - t_now) / span
         lam_scaled = self.lam * span ** (1 - 2 * self.r)
-        return fit_regularized_polynomial(tau, np.array(self._p), self.order, lam_scaled, self.r), t_now, span
+        return fit_regularized_polynomial(tau, np.array(self._p), self.order, lam_scaled, self.r), span
 
     def predict(self, times: FloatArray) -> Prediction:
         times = np.asarray(times, dtype=float)
         fit = self.coefficients()
         if fit is None:
             return self._fallback.predict(times)
-        coef, _, span = fit
+        coef, span = fit
         tau = times / span
         vander = np.vander(tau, self.order + 1, increasing=True)
         powers = np.arange(self.order + 1)

@@ -111,7 +111,7 @@ def run_job(job: Job) -> dict[str, Any]:
     """Worker: one run, its metrics and what the figures need. Never raises: failures become results."""
     from sim.factory import build
     from sim.loop import NullRecorder, Recorder, run
-    from sim.metrics import compute
+    from sim.metrics import compute, tracking_error
 
     t0 = time.perf_counter()
     try:
@@ -127,7 +127,7 @@ def run_job(job: Job) -> dict[str, Any]:
     except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
         metrics = failed(job.label, job.seed, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
         return {"job": job, "metrics": metrics}
-    err = trace.view("quad_pos") - trace.view("target")
+    err = tracking_error(trace)
     result: dict[str, Any] = {
         "job": job,
         "metrics": metrics,

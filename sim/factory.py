@@ -114,7 +114,7 @@ def build(scenario: Scenario, rng: np.random.Generator | None = None) -> Parts:
     predictor: Predictor = (
         PolynomialPredictor(estimator, pr.order, pr.window_s, pr.lam, pr.r)
         if pr.kind == "polynomial"
-        else ModelPredictor(estimator)
+        else ModelPredictor()
     )
     m = scenario.mpc
     mpc = LinearMPC(

@@ -18,6 +18,7 @@ import rerun.blueprint as rrb
 
 from sim.factory import Parts
 from sim.loop import Outcome, Trace
+from sim.metrics import tracking_error
 from sim.world import CAR_BODY, QUAD_BODY, GeomShape, body_shapes
 
 APP_ID = "quadtrack"
@@ -234,7 +235,7 @@ def _write(rec: rr.RecordingStream, trace: Trace, outcome: Outcome, parts: Parts
         _scalars(rec, "plots/camera/accepted", mtimes, np.cumsum(acc))
         _scalars(rec, "plots/camera/rejected", mtimes, np.cumsum(~acc))
 
-    err = trace.view("quad_pos") - trace.view("target")
+    err = tracking_error(trace)
     _scalars(rec, "plots/tracking_error/norm", times, np.linalg.norm(err, axis=1))
     for i, axis in enumerate("xyz"):
         _scalars(rec, f"plots/tracking_error/{axis}", times, err[:, i])

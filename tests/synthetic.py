@@ -48,7 +48,7 @@ def run(
     car_rng, cam_rng = rng.spawn(2)
     car = UnicycleCar(start, program, q, CONTROL_DT / PHYS_PER_CONTROL, PHYS_PER_CONTROL, car_rng)
     est = CarEstimator(config, CONTROL_DT, inputs=program.inputs_at)
-    pred: Predictor = ModelPredictor(est) if predictor == "model" else PolynomialPredictor(est)
+    pred: Predictor = ModelPredictor() if predictor == "model" else PolynomialPredictor(est)
     truth, estimates, predictions = [], [], []
     steps = round(seconds / CONTROL_DT)
     for k in range(steps):
