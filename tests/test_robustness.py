@@ -22,7 +22,7 @@ from sim.cli import main
 from sim.errors import ConfigError
 from sim.factory import build
 from sim.loop import run
-from sim.metrics import compute, write_atomic
+from sim.metrics import compute, tracking_error, write_atomic
 from sim.paths import SCENARIOS
 from sim.scenario import load_scenario, validate
 from sim.transforms import rpy_to_quat
@@ -221,20 +221,27 @@ def test_broken_scenarios_always_give_the_clean_error(data: dict, draw) -> None:
         node = node[key]
     action = draw.draw(st.sampled_from(["replace", "delete", "add"]))
     keys = sorted(node)
+    must_fail = False  # mutations that can never leave a valid scenario
     if action == "add" or not keys:
         node["no_such_key"] = 1
+        must_fail = True
     elif action == "delete":
         key = draw.draw(st.sampled_from(keys))
         del node[key]
+        must_fail = not path and key in ("seed", "duration_s")
     else:
         key = draw.draw(st.sampled_from(keys))
-        node[key] = draw.draw(junk)
+        value = draw.draw(junk)
+        node[key] = value
+        must_fail = isinstance(value, float) and not math.isfinite(value)
     try:
         validate(data, "broken.yaml")
     except ConfigError as exc:
         text = str(exc)
         assert text.startswith("broken.yaml") and "\n" not in text and exc.field
-    # some mutations leave a valid scenario (an optional key deleted, a junk value that happens to fit)
+    else:
+        # other mutations may leave a valid scenario (an optional key deleted, a junk value that fits)
+        assert not must_fail, f"accepted a scenario broken at {'.'.join(path) or 'top level'} ({action})"
 
 
 # -- faults in the loop --------------------------------------------------------------------------------------
@@ -305,7 +312,7 @@ def test_camera_outage_coasts_and_recovers() -> None:
     assert outcome.status == "ok" and outcome.dropped == 20
     cov = np.trace(trace.view("est_cov"), axis1=1, axis2=2)
     assert cov[round(9.98 * 50)] > 20 * cov[round(7.98 * 50)]
-    err = np.linalg.norm(trace.view("quad_pos") - trace.view("target"), axis=1)
+    err = np.linalg.norm(tracking_error(trace), axis=1)
     assert err[round(9.98 * 50)] < 0.5  # the quad followed the coasting prediction
     assert err[(12 * 50) :].max() < 0.07  # and is back on the car once frames return
     assert parts.estimator.stats.resets == 0
@@ -329,7 +336,7 @@ def test_car_entering_the_field_of_view() -> None:
     valid = trace.view("est_valid")
     first = int(np.argmax(valid))
     assert 1.0 < trace.t[first] < 4.0  # acquired when the car came into view
-    err = np.linalg.norm(trace.view("quad_pos") - trace.view("target"), axis=1)
+    err = np.linalg.norm(tracking_error(trace), axis=1)
     assert err[-50:].max() < 0.05
 
 
