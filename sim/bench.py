@@ -90,12 +90,18 @@ def plan(args: argparse.Namespace) -> list[Job]:
     if args.variants:
         variants += [(f"[{name}]", extra) for name, extra in VARIANTS.items()]
     out: Path = args.out
+    seen: dict[str, Path] = {}
     for path in suite_files(args.suites):
-        base = load_scenario(path, list(args.overrides))
         for suffix, extra in variants:
             overrides = tuple(list(args.overrides) + extra)
-            scenario = load_scenario(path, list(overrides)) if extra else base
+            scenario = load_scenario(path, list(overrides))
             label = scenario.label + suffix
+            if label in seen and seen[label] != path:
+                # results are grouped by name: two files of one name would mix their trials
+                raise ConfigError(
+                    f"scenario name {scenario.label!r} is also used by {seen[label]}", source=str(path), field="name"
+                )
+            seen[label] = path
             for trial in range(args.trials):
                 seed = scenario.seed + trial
                 rrd = str(out / "rrd" / f"{_safe(label)}-seed{seed}.rrd") if args.rrd else None

@@ -546,3 +546,14 @@ def test_bench_check_names_every_scenario_and_metric_that_falls_short(tmp_path: 
     assert "CHECK FAILED: paper-straight-1.25: camera.measurements = 20 < min 1000" in err
     assert "CHECK FAILED: no-such-scenario: no runs" in err
     assert "solver.not_solved" not in err  # that bound is met
+
+
+def test_bench_refuses_two_scenarios_with_one_name(tmp_path: Path, capsys) -> None:
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text(PAPER.read_text())
+    b.write_text(PAPER.read_text())
+    out = tmp_path / "bench"
+    assert main(["bench", str(a), str(b), "--trials", "1", "--jobs", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{b}: name: scenario name 'paper-straight-1.25' is also used by {a}" in err
+    assert not out.exists()
