@@ -1,7 +1,8 @@
 """Speed of the whole loop on one process: prints, in one run, the wall time of the full loop with Rerun
 recording (the file written), the same loop without recording, and MuJoCo physics alone for the same
-simulated time, with the per-stage breakdown. Medians over ``--repeats`` runs. This is a shared 2-core
-virtual machine: figures move by +-30 % between runs minutes apart, the ratios much less.
+simulated time (stepped as the loop steps it, one call per control period), the ratio of the loop to MuJoCo,
+and the per-stage breakdown. Medians over ``--repeats`` runs. This is a shared 2-core virtual machine:
+figures move by +-30 % between runs minutes apart, the ratios much less.
 
     python benchmarks/loop_speed.py [SCENARIO.yaml] [--repeats 5]
 """
@@ -24,12 +25,13 @@ from quadtrack.scenario import load_scenario
 from quadtrack.world import World, load_model
 
 
-def physics_only(physics_hz: int, seconds: float) -> float:
+def physics_only(physics_hz: int, control_hz: int, seconds: float) -> float:
     world = World(load_model(physics_hz))
-    steps = round(seconds * physics_hz)
+    per_control = physics_hz // control_hz
+    periods = round(seconds * control_hz)
     t0 = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(world.model, world.data)
+    for _ in range(periods):
+        mujoco.mj_step(world.model, world.data, per_control)
     return time.perf_counter() - t0
 
 
@@ -57,7 +59,7 @@ def main() -> None:
             t0 = time.perf_counter()
             parts.run()
             bare.append(time.perf_counter() - t0)
-            phys.append(physics_only(scenario.rates_hz.physics, scenario.duration_s))
+            phys.append(physics_only(scenario.rates_hz.physics, scenario.rates_hz.control, scenario.duration_s))
     sim_s = scenario.duration_s
     print(
         f"loop speed: {scenario.label}, {sim_s:g} s simulated, median of {args.repeats} runs; building the "
@@ -70,6 +72,7 @@ def main() -> None:
         ("MuJoCo physics alone", phys),
     ):
         print(f"{label:34s}{med(values):9.3f}{sim_s / med(values):13.1f}")
+    print(f"the loop with recording takes {med(full) / med(phys):.0f}x the time of MuJoCo alone")
     print("per-stage wall time of the recorded run (s):")
     total = sum(med(v) for v in stages.values())
     for s in STAGES:

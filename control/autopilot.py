@@ -137,7 +137,7 @@ class Autopilot:
         self._propagator = Propagator(mpc.airframe)
         self._commands = CommandLog(config.rotor_time_constant_s)
         self._observer = DisturbanceObserver(config.observer_time_constant_s) if config.offset_free else None
-        self._last_measured: StateMeasurement | None = None
+        self._last_measured: tuple[StateMeasurement, FloatArray] | None = None  # and its state vector
         self._states: deque[tuple[float, FloatArray]] = deque(maxlen=64)  # (t, the state flown on)
         self._camera_position = np.array(config.camera_position_body_m, dtype=float)
         self._camera_rotation = np.array(config.camera_rotation_body, dtype=float)
@@ -150,15 +150,17 @@ class Autopilot:
     def _state_now(self, t: float, measured: StateMeasurement) -> FloatArray:
         """The measurement carried from its time to ``t``; with offset-free tracking, the disturbance estimate
         updated from this measurement's velocity against the previous one's prediction."""
-        x = state_vector(measured.position_m, measured.velocity_mps, measured.rpy_rad, measured.body_rates_rps)
         last = self._last_measured
+        if last is not None and measured is last[0]:
+            x = last[1].copy()
+        else:
+            x = state_vector(measured.position_m, measured.velocity_mps, measured.rpy_rad, measured.body_rates_rps)
         yaw = self.mpc.model.yaw
-        if self._observer is not None and last is not None and measured.t > last.t:
-            x_last = state_vector(last.position_m, last.velocity_mps, last.rpy_rad, last.body_rates_rps)
-            pieces = self._commands.pieces(last.t, measured.t)
-            predicted = self._propagator.propagate(x_last, yaw, pieces, self._observer.estimate)
+        if self._observer is not None and last is not None and measured.t > last[0].t:
+            pieces = self._commands.pieces(last[0].t, measured.t)
+            predicted = self._propagator.propagate(last[1], yaw, pieces, self._observer.estimate)
             self._observer.update(measured.velocity_mps, predicted[VEL])
-        self._last_measured = measured
+        self._last_measured = (measured, x.copy())
         if t > measured.t + 1e-9:
             x = self._propagator.propagate(x, yaw, self._commands.pieces(measured.t, t), self.disturbance)
         return x

@@ -62,12 +62,16 @@ class CommandLog:
         """(duration, delivered wrench deviation averaged over it) of each piece of [t_from, t_to] between
         commands."""
         out: list[tuple[float, FloatArray]] = []
-        entries = list(self._log)
-        for i, entry in enumerate(entries):
+        log = self._log
+        end = np.inf
+        for i in range(len(log) - 1, -1, -1):  # newest first: only the last few commands cover the interval
+            entry = log[i]
             start, u, _ = entry
-            end = entries[i + 1][0] if i + 1 < len(entries) else np.inf
             lo, hi = max(start, t_from), min(end, t_to)
+            end = start
             if hi <= lo + 1e-12:
+                if start <= t_from:
+                    break
                 continue
             h = hi - lo
             if self._tau <= 0.0:
@@ -75,6 +79,9 @@ class CommandLog:
             else:  # the mean of u + (w(lo) - u) exp(-s / tau) over s in [0, h]
                 w_lo = self._delivered(entry, lo)
                 out.append((h, u + (w_lo - u) * (self._tau / h) * -np.expm1(-h / self._tau)))
+            if start <= t_from:
+                break
+        out.reverse()
         covered = sum(h for h, _ in out)
         if covered < (t_to - t_from) - 1e-12:  # before the first command: hover
             out.insert(0, ((t_to - t_from) - covered, np.zeros(INPUT_DIM)))
@@ -138,5 +145,6 @@ class DisturbanceObserver:
     def update(self, measured_velocity: FloatArray, predicted_velocity: FloatArray) -> FloatArray:
         """One new measurement against its prediction (made with the current estimate); returns the estimate."""
         error = np.asarray(measured_velocity, dtype=float) - predicted_velocity
-        self.estimate = np.clip(self.estimate + error / self.time_constant_s, -self.limit_mps2, self.limit_mps2)
+        limit = self.limit_mps2
+        self.estimate = np.minimum(np.maximum(self.estimate + error / self.time_constant_s, -limit), limit)
         return self.estimate

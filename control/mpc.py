@@ -50,7 +50,8 @@ class OSQPSettings:
 
     The problem OSQP sees is normalized (cost) and Jacobi-scaled (variables), so 1e-3 tolerances are tight
     in physical terms; termination is checked every 5 iterations (OSQP's default of 25 makes 25 the minimum);
-    rho adapts every 25 iterations; each solve is warm-started from the previous plan shifted by one step.
+    rho adapts every 25 iterations; each solve is warm-started from the previous plan shifted by one step
+    (inputs and slacks; ``shift_duals`` shifts the constraints' duals too, which measured no better).
     """
 
     eps_abs: float = 1e-3
@@ -66,6 +67,7 @@ class OSQPSettings:
     polishing: bool = False
     warm_starting: bool = True
     shift_warm_start: bool = True
+    shift_duals: bool = False
     time_limit_s: float | None = None  # None: no limit
 
 
@@ -163,6 +165,89 @@ class _Condensed:
     q_gain_d: FloatArray  # (4 M, 3)
     q_gain_tail: FloatArray  # (4 M, 4)
     constraints: FloatArray  # (rows, n_z), OSQP's A
+    q_map: FloatArray  # (4 M, n + 7 P + 3): q_u from [x~ | r | d]
+    bound_map: FloatArray  # (moving bound rows, n + 3): the state bounds from [x~ | d] ...
+    bound_offset: FloatArray  # ... plus these
+    path: FloatArray  # (n P, n + 4 M + 3): the predicted states from [x~ | U | d]
+
+
+@dataclass(frozen=True, eq=False)
+class QPResult:
+    """One OSQP solve: the primal (n_z,) and dual (rows,) solutions, the status text and code, iterations."""
+
+    x: FloatArray
+    y: FloatArray
+    status: str
+    status_val: int
+    iterations: int
+
+
+class QPSolver:
+    """OSQP set up once, then driven through its solver object directly.
+
+    ``osqp.OSQP`` wraps each call in Python (bounds clipped to OSQP's infinity, a cache kept for derivatives,
+    a namespace of every info field built after each solve): about 25 us per step, a quarter of the solve on
+    this problem. Here the caller keeps its bounds within +-``INFINITY`` and only what the MPC reads is
+    taken back. ``osqp.OSQP._solver`` is the 1.x interface's own handle (pinned ``osqp<2``); without it the
+    public methods are used.
+    """
+
+    INFINITY = 1e30  # OSQP_INFTY: bounds beyond it count as none
+
+    def __init__(
+        self, p: sp.csc_matrix, q: FloatArray, a: sp.csc_matrix, lo: FloatArray, up: FloatArray, s: OSQPSettings
+    ) -> None:
+        self.osqp = osqp.OSQP()
+        self.osqp.setup(
+            p,
+            q,
+            a,
+            np.maximum(lo, -self.INFINITY),
+            np.minimum(up, self.INFINITY),
+            verbose=False,
+            eps_abs=s.eps_abs,
+            eps_rel=s.eps_rel,
+            max_iter=s.max_iter,
+            check_termination=s.check_termination,
+            adaptive_rho=s.adaptive_rho,
+            adaptive_rho_interval=s.adaptive_rho_interval,
+            rho=s.rho,
+            scaling=s.scaling,
+            alpha=s.alpha,
+            sigma=s.sigma,
+            polishing=s.polishing,
+            warm_starting=s.warm_starting,
+            **({"time_limit": s.time_limit_s} if s.time_limit_s else {}),
+        )
+        self._ext = getattr(self.osqp, "_solver", None)
+
+    def update_settings(self, **settings: object) -> None:
+        self.osqp.update_settings(**settings)
+
+    def update_vectors(self, q: FloatArray, lo: FloatArray, up: FloatArray) -> None:
+        if self._ext is None:
+            self.osqp.update(q=q, l=lo, u=up)
+        else:
+            self._ext.update_data_vec(q, lo, up)
+
+    def update_matrices(self, px: FloatArray, ax: FloatArray) -> None:
+        self.osqp.update(Px=px, Ax=ax)
+
+    def warm_start(self, x: FloatArray, y: FloatArray | None = None) -> None:
+        if self._ext is None:
+            self.osqp.warm_start(x=x, y=y)
+        else:
+            self._ext.warm_start(x, y)
+
+    def solve(self) -> QPResult:
+        if self._ext is None:
+            res = self.osqp.solve(raise_error=False)
+            info = res.info
+            return QPResult(res.x, res.y, str(info.status), int(info.status_val), int(info.iter))
+        ext = self._ext
+        ext.solve()
+        info, solution = ext.info, ext.solution
+        return QPResult(solution.x, solution.y, str(info.status), int(info.status_val), int(info.iter))
 
 
 class LinearMPC:
@@ -194,12 +279,16 @@ class LinearMPC:
         self.solves = 0
         self._plan: FloatArray | None = None  # last solved U (4M,), for warm start and fallback
         self.n = state_dim(config.rotor_time_constant_s)  # state dimension: 12, or 16 with the rotor lag
-        self._free = np.zeros(self.n * self.P)  # the last solve's prediction without its inputs
         self._z_prev: FloatArray | None = None
         per_step = lambda idx: np.arange(self.P) * self.n + idx  # noqa: E731  (state idx at k = 1..P)
         self._att_rows = np.r_[per_step(ROLL), per_step(PITCH)]
         self._z_rows = per_step(Z)
         self._vel_rows = np.r_[per_step(VEL.start), per_step(VEL.start + 1), per_step(VEL.start + 2)]
+        self._d: FloatArray = np.zeros(0)  # the variable scaling, fixed at set-up (_setup_osqp)
+        w_p, w_v = config.position_weight, config.velocity_weight
+        # a new heading is the same problem in turned axes when the cost and the constraints do not see the turn
+        self._turnable = not self._speed and w_p[0] == w_p[1] and w_v[0] == w_v[1]
+        self._axes_yaw = 0.0  # the heading the condensed matrices were made at
         self._build(HoverModel.at(airframe, 0.0, dt, config.rotor_time_constant_s))
         self._setup_osqp()
 
@@ -207,6 +296,8 @@ class LinearMPC:
     def _build(self, model: HoverModel) -> None:
         self.model = model
         self._m = self._condense(model)
+        if self._d.size:  # set up: q_u in OSQP's scaled variables
+            self._q_map = self._m.q_map * self._d[: self.n_u, None]
 
     def _condense(self, model: HoverModel) -> _Condensed:
         """Condensed prediction matrices and everything derived from them, for one linearization."""
@@ -216,9 +307,9 @@ class LinearMPC:
             powers.append(model.a @ powers[-1])
         phi = np.vstack(powers[1:])  # (12 P, 12): rows of A^k, k = 1..P
         gamma = np.zeros((n * P, self.n_u))  # (12 P, 4 M): block (k, j) = A^(k-1-j) B for j < min(k, M)
-        for k in range(1, P + 1):
-            for j in range(min(k, M)):
-                gamma[(k - 1) * n : k * n, j * INPUT_DIM : (j + 1) * INPUT_DIM] = powers[k - 1 - j] @ model.b
+        response = (np.array(powers[:P]) @ model.b).reshape(n * P, INPUT_DIM)  # A^i B stacked, i = 0..P-1
+        for j in range(M):  # column block j is the response shifted down by j steps
+            gamma[j * n :, j * INPUT_DIM : (j + 1) * INPUT_DIM] = response[: (P - j) * n]
         gamma_d = np.zeros((n * P, 3))  # block k = sum_{i<k} A^i B_d
         gamma_tail = np.zeros((n * P, INPUT_DIM))  # block k = sum_{M<=j<k} A^(k-1-j) B
         gd, gt = np.zeros((n, 3)), np.zeros((n, INPUT_DIM))
@@ -233,18 +324,75 @@ class LinearMPC:
         hessian = np.zeros((self.n_z, self.n_z))
         hessian[: self.n_u, : self.n_u] = 2.0 * (qg @ gamma_y + np.diag(self._r_in * self._cost_scale))
         hessian[self.n_u :, self.n_u :] = 2.0 * self.config.slack_quadratic * np.eye(self.n_slack)
+        q_gain_x = 2.0 * qg @ phi[out_rows]  # q_u = q_gain_x x~ - q_gain_r r (+ the disturbance terms)
+        q_gain_d = 2.0 * qg @ gamma_d[out_rows]
+        q_gain_tail = 2.0 * qg @ gamma_tail[out_rows]
+        q_map, bound_map, bound_offset, path = self._affine_maps(
+            phi, gamma, gamma_d, gamma_tail, 2.0 * qg, q_gain_x, q_gain_d, q_gain_tail
+        )
         return _Condensed(
             phi=phi,
             gamma=gamma,
             gamma_d=gamma_d,
             gamma_tail=gamma_tail,
             hessian=hessian,
-            q_gain_x=2.0 * qg @ phi[out_rows],  # q_u = q_gain_x x~ - q_gain_r r (+ the disturbance terms)
+            q_gain_x=q_gain_x,
             q_gain_r=2.0 * qg,
-            q_gain_d=2.0 * qg @ gamma_d[out_rows],
-            q_gain_tail=2.0 * qg @ gamma_tail[out_rows],
+            q_gain_d=q_gain_d,
+            q_gain_tail=q_gain_tail,
             constraints=self._assemble_constraints(gamma),
+            q_map=q_map,
+            bound_map=bound_map,
+            bound_offset=bound_offset,
+            path=path,
         )
+
+    def _affine_maps(
+        self,
+        phi: FloatArray,
+        gamma: FloatArray,
+        gamma_d: FloatArray,
+        gamma_tail: FloatArray,
+        q_gain_r: FloatArray,
+        q_gain_x: FloatArray,
+        q_gain_d: FloatArray,
+        q_gain_tail: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """What changes per step is affine in the deviation state x~ (n), the reference outputs r (7 P) and the
+        disturbance d (3): q_u is a matrix times ``[x~ | r | d]``; every state bound moves with the unforced
+        prediction ``free = Phi x~ + (Gamma_d + Gamma_tail S) d`` (S the steady input of ``steady_input``), a
+        matrix times ``[x~ | d]`` plus a constant; the predicted states are a matrix times ``[x~ | U | d]``.
+
+        Rows of the bounds' map: upper tilt (2 P), lower tilt (2 P), upper ceiling (P), (upper speed (3 P),
+        lower speed (3 P)), and -z_free (P), to which the floor is added (it may be -inf).
+        Returns (q map, bounds' map, bounds' constant, path map).
+        """
+        steady = np.zeros((INPUT_DIM, 3))  # u_ss = steady @ d
+        steady[0, 2] = -self.airframe.mass_kg
+        free_d = gamma_d + gamma_tail @ steady  # (n P, 3)
+        q_d = (
+            q_gain_d
+            + q_gain_tail @ steady
+            - 2.0 * self._cost_scale * (self._r_in[:, None] * np.tile(steady, (self.M, 1)))
+        )
+        q_map = np.hstack([q_gain_x, -q_gain_r, q_d])  # (n_u, n + 7 P + 3)
+        free = np.hstack([phi, free_d])  # (n P, n + 3): the free states from [x~ | d]
+        att, zr = free[self._att_rows], free[self._z_rows]
+        rows = [-att, -att, -zr]
+        offset = [np.full(att.shape[0], self._tilt), np.full(att.shape[0], -self._tilt)]
+        offset.append(np.full(zr.shape[0], self.config.ceiling_m))
+        if self._speed:
+            assert self.config.speed_limit_mps is not None
+            vel = free[self._vel_rows]
+            rows += [-vel, -vel]
+            offset += [
+                np.full(vel.shape[0], self.config.speed_limit_mps),
+                np.full(vel.shape[0], -self.config.speed_limit_mps),
+            ]
+        rows.append(-zr)
+        offset.append(np.zeros(zr.shape[0]))
+        path = np.hstack([phi, gamma, free_d])
+        return q_map, np.vstack(rows), np.concatenate(offset), path
 
     def _assemble_constraints(self, gamma: FloatArray) -> FloatArray:
         blocks = []
@@ -303,35 +451,44 @@ class LinearMPC:
         self._l[: self.n_u] = np.tile(self.airframe.thrust_min_n - hover_t, self.M)
         self._u[: self.n_u] = np.tile(self.airframe.thrust_max_n - hover_t, self.M)
         self._l[end:] = 0.0
-        self._shifted = np.zeros(self.n_z)
+        self._inv_d = 1.0 / self._d
+        self._x_shift = self._shift_map(self.n_u, self.n_slack)
+        self._y_shift = self._shift_map(self.n_u, n_rows - self.n_u)
+        self._y_prev: FloatArray | None = None
         self._y_cold = np.zeros(n_rows)
         self._y_cold[end:] = -self._slack_linear
-        s = self.config.osqp
-        self._solver = osqp.OSQP()
         x_rep = np.zeros(self.n)
         x_rep[POS] = (-1.0, -1.0, -1.0)  # a representative 1 m error, so OSQP scales the cost sensibly
         q0, lo0, up0 = self._vectors(x_rep, Reference.hold(np.zeros(3), 0.0, self.P))
-        self._solver.setup(
-            p_csc,
-            q0 * self._d,
-            a_csc,
-            lo0,
-            up0,
-            verbose=False,
-            eps_abs=s.eps_abs,
-            eps_rel=s.eps_rel,
-            max_iter=s.max_iter,
-            check_termination=s.check_termination,
-            adaptive_rho=s.adaptive_rho,
-            adaptive_rho_interval=s.adaptive_rho_interval,
-            rho=s.rho,
-            scaling=s.scaling,
-            alpha=s.alpha,
-            sigma=s.sigma,
-            polishing=s.polishing,
-            warm_starting=s.warm_starting,
-            **({"time_limit": s.time_limit_s} if s.time_limit_s else {}),
-        )
+        self._solver = QPSolver(p_csc, q0 * self._d, a_csc, lo0, up0, self.config.osqp)
+        # the per-step path: q (scaled), l and u kept here and only their moving rows rewritten
+        self._q_map = self._m.q_map * self._d[: self.n_u, None]
+        self._q_in = np.zeros(self._m.q_map.shape[1])  # [x~ | r | d]
+        self._bound_in = np.zeros(self.n + 3)  # [x~ | d]
+        self._q_s = np.empty(self.n_z)
+        self._q_s[self.n_u :] = self._slack_linear * self._d[self.n_u :]
+        self._lo = np.maximum(self._l, -QPSolver.INFINITY)
+        self._up = np.minimum(self._u, QPSolver.INFINITY)
+        self._path_in = np.zeros(self._m.path.shape[1])
+
+    def _shift_map(self, n_inputs: int, n_per_step: int) -> np.ndarray:
+        """Source index of each entry of a vector laid out as [M input blocks | blocks of P per-step rows] one
+        receding step later: input block j takes block j + 1 (the last becomes hover, index -1), per-step row k
+        takes row k + 1 of its block (the last repeats)."""
+        src = np.empty(n_inputs + n_per_step, dtype=np.int64)
+        src[: n_inputs - INPUT_DIM] = np.arange(INPUT_DIM, n_inputs)
+        src[n_inputs - INPUT_DIM : n_inputs] = -1
+        k = np.arange(n_per_step)
+        src[n_inputs:] = n_inputs + np.where(k % self.P == self.P - 1, k, k + 1)
+        return src
+
+    @staticmethod
+    def _shifted(prev: FloatArray, src: np.ndarray) -> FloatArray:
+        """``prev`` rearranged by a ``_shift_map`` (its -1 entries read a zero appended to ``prev``)."""
+        ext = np.empty(prev.size + 1)
+        ext[:-1] = prev
+        ext[-1] = 0.0
+        return ext[src]
 
     @staticmethod
     def _pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -346,9 +503,50 @@ class LinearMPC:
         return sp.csc_matrix((dense[rows, cols], rows, indptr), shape=dense.shape)
 
     def _relinearize(self, yaw: float) -> None:
-        self._build(HoverModel.at(self.airframe, yaw, self.dt, self.config.rotor_time_constant_s))
+        """Linearize about heading ``yaw``. The hover model at a heading is the model at heading 0 seen in axes
+        turned by it (A(yaw) = S A(0) S^T, B(yaw) = S B(0), S turning the world x-y of position and velocity);
+        when the cost and every constraint are unchanged by that turn (equal x and y weights, no speed box),
+        the condensed problem is the same problem in those axes: only the per-step vectors are turned
+        (``_to_model_axes``), and neither the matrices nor OSQP's factorization change."""
+        model = HoverModel.at(self.airframe, yaw, self.dt, self.config.rotor_time_constant_s)
+        if self._turnable:
+            self.model = model
+            return
+        self._build(model)
+        self._axes_yaw = yaw
         p_scaled, a_scaled = self._scaled(self._m)
-        self._solver.update(Px=p_scaled[self._p_idx], Ax=a_scaled[self._a_idx])
+        self._solver.update_matrices(p_scaled[self._p_idx], a_scaled[self._a_idx])
+
+    def _to_model_axes(
+        self, x_dev: FloatArray, ref: Reference, disturbance: FloatArray | None
+    ) -> tuple[FloatArray, Reference, FloatArray | None]:
+        """The deviation state, reference and disturbance in the axes the condensed matrices were made in."""
+        angle = self.model.yaw - self._axes_yaw
+        if angle == 0.0:
+            return x_dev, ref, disturbance
+        c, s = math.cos(angle), math.sin(angle)
+        turn = np.array([[c, -s], [s, c]])  # world x-y -> model x-y is its transpose: row vectors times it
+        x_m = x_dev.copy()
+        x_m[0:2] = x_dev[0:2] @ turn
+        x_m[3:5] = x_dev[3:5] @ turn
+        positions, velocities = ref.positions.copy(), ref.velocities.copy()
+        positions[:, 0:2] = ref.positions[:, 0:2] @ turn
+        velocities[:, 0:2] = ref.velocities[:, 0:2] @ turn
+        d_m = None
+        if disturbance is not None:
+            d_m = np.array(disturbance, dtype=float)
+            d_m[0:2] = d_m[0:2] @ turn
+        return x_m, Reference(positions, velocities, ref.yaw, ref.floor_m), d_m
+
+    def _to_world_axes(self, predicted: FloatArray) -> FloatArray:
+        """Predicted states (P, n) from the model's axes back to the world's (in place)."""
+        angle = self.model.yaw - self._axes_yaw
+        if angle != 0.0:
+            c, s = math.cos(angle), math.sin(angle)
+            turn_back = np.array([[c, s], [-s, c]])
+            predicted[:, 0:2] = predicted[:, 0:2] @ turn_back
+            predicted[:, 3:5] = predicted[:, 3:5] @ turn_back
+        return predicted
 
     # -- per step ---------------------------------------------------------------------------------------
     def _vectors(
@@ -370,7 +568,6 @@ class LinearMPC:
             q[: self.n_u] += self._m.q_gain_d @ disturbance + self._m.q_gain_tail @ u_ss
             q[: self.n_u] -= 2.0 * self._cost_scale * self._r_in * np.tile(u_ss, self.M)  # (u - u_ss)' R (u - u_ss)
             free = free + self._m.gamma_d @ disturbance + self._m.gamma_tail @ u_ss
-        self._free = free
         lower, upper = self._l, self._u
         att = free[self._att_rows]
         upper[self._slice_att_hi] = self._tilt - att
@@ -385,6 +582,40 @@ class LinearMPC:
             lower[self._slice_vel_lo] = -self.config.speed_limit_mps - v
         return q, lower, upper
 
+    def _step_vectors(
+        self, x_dev: FloatArray, ref: Reference, disturbance: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """What ``_vectors`` gives, with q in OSQP's scaled variables, from the precomputed affine maps: two
+        matrix-vector products and a few slice copies (the same numbers to rounding; tests compare the two)."""
+        n, nr = self.n, NOUT * self.P
+        v = self._q_in
+        v[:n] = x_dev
+        r = v[n : n + nr].reshape(self.P, NOUT)
+        r[:, 0:3] = ref.positions
+        r[:, 3:6] = ref.velocities
+        r[:, 6] = ref.yaw
+        b = self._bound_in
+        b[:n] = x_dev
+        if disturbance is None:
+            v[n + nr :] = b[n:] = 0.0
+        else:
+            v[n + nr :] = b[n:] = disturbance
+        y = self._m.bound_map @ b + self._m.bound_offset
+        q, lo, up = self._q_s, self._lo, self._up
+        np.matmul(self._q_map, v, out=q[: self.n_u])
+        i = 0
+        for target, rows in ((up, self._slice_att_hi), (lo, self._slice_att_lo), (up, self._slice_ceil)):
+            j = i + rows.stop - rows.start
+            target[rows] = y[i:j]
+            i = j
+        if self._speed:
+            for target, rows in ((up, self._slice_vel_hi), (lo, self._slice_vel_lo)):
+                j = i + rows.stop - rows.start
+                target[rows] = y[i:j]
+                i = j
+        np.maximum(ref.floor_m + y[i:], -QPSolver.INFINITY, out=lo[self._slice_floor])
+        return q, lo, up
+
     def steady_input(self, disturbance: FloatArray) -> FloatArray:
         """The wrench deviation that holds the quad against a constant acceleration disturbance: the extra
         collective thrust m (-d_z); a horizontal push is held by a tilt, a state, with no steady torque."""
@@ -392,8 +623,11 @@ class LinearMPC:
         u[0] = -self.airframe.mass_kg * float(disturbance[2])
         return u
 
-    def _prepare(self, x: FloatArray, reference: Reference) -> tuple[FloatArray, Reference]:
-        """Relinearize if needed; deviation state and a reference with headings next to the current one."""
+    def _prepare(
+        self, x: FloatArray, reference: Reference, disturbance: FloatArray | None = None
+    ) -> tuple[FloatArray, Reference, FloatArray | None]:
+        """Relinearize if needed; the deviation state, a reference with headings next to the current one, and
+        the disturbance, in the condensed matrices' axes."""
         yaw = float(x[YAW])
         if abs(wrap_angle(yaw - self.model.yaw)) > math.radians(self.config.relinearize_deg):
             self._relinearize(yaw)
@@ -402,7 +636,7 @@ class LinearMPC:
         # then relative to the model's heading
         ref_yaw = add_wrapped(x_dev[YAW], np.asarray(reference.yaw, dtype=float) - yaw)
         ref = Reference(reference.positions, reference.velocities, ref_yaw, np.asarray(reference.floor_m, float))
-        return x_dev, ref
+        return self._to_model_axes(x_dev, ref, disturbance)
 
     def solve(self, x: FloatArray, reference: Reference, disturbance: FloatArray | None = None) -> MPCResult:
         """One receding-horizon step from state ``x`` (12,), with an estimated acceleration disturbance (3,)
@@ -410,40 +644,41 @@ class LinearMPC:
         t0 = _clock()
         self.solves += 1
         x = np.asarray(x, dtype=float)
-        if disturbance is not None and not np.all(np.isfinite(disturbance)):
+        if disturbance is not None and not _finite(disturbance):
             disturbance = None
-        if not (np.all(np.isfinite(x)) and _reference_finite(reference)):
+        if not (_finite(x) and _reference_finite(reference)):
             return self._fallback(x, "non-finite input", 0, t0)
-        x_dev, ref = self._prepare(x, reference)
-        q, lower, upper = self._vectors(x_dev, ref, disturbance)
-        self._solver.update(q=q * self._d, l=lower, u=upper)
+        x_dev, ref, disturbance = self._prepare(x, reference, disturbance)
+        q, lower, upper = self._step_vectors(x_dev, ref, disturbance)
+        solver = self._solver
+        solver.update_vectors(q, lower, upper)
         if self._z_prev is not None and self.config.osqp.shift_warm_start:
-            shifted = self._shifted
-            shifted[: self.n_u - INPUT_DIM] = self._z_prev[INPUT_DIM : self.n_u]
-            shifted[self.n_u - INPUT_DIM : self.n_u] = 0.0
-            shifted[self.n_u :] = self._z_prev[self.n_u :]
-            self._solver.warm_start(x=shifted / self._d)
+            x_warm = self._shifted(self._z_prev, self._x_shift) * self._inv_d
+            y_warm = None
+            if self.config.osqp.shift_duals and self._y_prev is not None:
+                y_warm = self._shifted(self._y_prev, self._y_shift)
+            solver.warm_start(x_warm, y_warm)
         elif self._z_prev is None:
             # Cold start: begin from hover with the slack rows' duals at their penalty (every soft constraint
             # inactive). ADMM otherwise needs hundreds of iterations to grow a dual of the penalty's size.
-            self._solver.warm_start(x=np.zeros(self.n_z), y=self._y_cold)
-        res = self._solver.solve(raise_error=False)
-        if res.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
+            solver.warm_start(np.zeros(self.n_z), self._y_cold)
+        res = solver.solve()
+        if res.status_val == osqp.SolverStatus.OSQP_SIGINT:
             # OSQP catches Ctrl-C inside its iterations and returns; hand it back to the caller as Python's
             raise KeyboardInterrupt
-        status = str(res.info.status)
-        iters = int(res.info.iter)
-        if res.info.status_val != osqp.SolverStatus.OSQP_SOLVED or not np.all(np.isfinite(res.x)):
-            return self._fallback(x, status, iters, t0)
-        z = np.asarray(res.x, dtype=float) * self._d
+        if res.status_val != osqp.SolverStatus.OSQP_SOLVED or not _finite(res.x):
+            return self._fallback(x, res.status, res.iterations, t0)
+        z = res.x * self._d
         self._z_prev = z
+        if self.config.osqp.shift_duals:
+            self._y_prev = np.array(res.y, dtype=float)
         self._plan = z[: self.n_u].copy()
-        return self._result(x_dev, self._plan, status, True, iters, t0, None)
+        return self._result(x_dev, self._plan, res.status, True, res.iterations, t0, None, disturbance)
 
     def _fallback(self, x: FloatArray, status: str, iters: int, t0: float) -> MPCResult:
         """Not solved: the next input of the previous plan if there is one, else hover."""
         self.not_solved += 1
-        self._z_prev = None
+        self._z_prev = self._y_prev = None
         if self._plan is not None:
             plan = np.r_[self._plan[INPUT_DIM:], np.zeros(INPUT_DIM)]
             self._plan = plan if np.any(plan) else None
@@ -451,31 +686,49 @@ class LinearMPC:
         else:
             plan = np.zeros(self.n_u)
             kind = "hover"
-        x_dev = self.model.deviation(x) if np.all(np.isfinite(x)) else np.zeros(self.n)
-        return self._result(x_dev, plan, status, False, iters, t0, kind)
+        x_dev = np.zeros(self.n)
+        if _finite(x):
+            x_dev = self._to_model_axes(self.model.deviation(x), Reference.hold(np.zeros(3), 0.0, self.P), None)[0]
+        return self._result(x_dev, plan, status, False, iters, t0, kind, None)
 
     def _result(
-        self, x_dev: FloatArray, plan: FloatArray, status: str, solved: bool, iters: int, t0: float, fb: str | None
+        self,
+        x_dev: FloatArray,
+        plan: FloatArray,
+        status: str,
+        solved: bool,
+        iters: int,
+        t0: float,
+        fb: str | None,
+        disturbance: FloatArray | None,
     ) -> MPCResult:
         wrench = self.allocator.hover_wrench + plan[:INPUT_DIM]
         thrusts = np.clip(
             self.allocator.wrench_to_thrusts(wrench), self.airframe.thrust_min_n, self.airframe.thrust_max_n
         )
-        free = self._free if solved else self._m.phi @ x_dev
-        predicted = (free + self._m.gamma @ plan).reshape(self.P, self.n)
+        v = self._path_in
+        n, n_u = self.n, self.n_u
+        v[:n] = x_dev
+        v[n : n + n_u] = plan
+        v[n + n_u :] = 0.0 if disturbance is None else disturbance
+        predicted = self._to_world_axes((self._m.path @ v).reshape(self.P, self.n))
         predicted[:, YAW] += self.model.yaw
         return MPCResult(wrench, thrusts, predicted, status, solved, iters, _clock() - t0, fb)
 
     # -- reference solutions ----------------------------------------------------------------------------
     def unconstrained(self, x: FloatArray, reference: Reference) -> FloatArray:
         """The closed-form minimizer U (4M,) of the same cost without any constraint (H U = -q)."""
-        x_dev, ref = self._prepare(np.asarray(x, dtype=float), reference)
+        x_dev, ref, _ = self._prepare(np.asarray(x, dtype=float), reference)
         q, _, _ = self._vectors(x_dev, ref)
         h = self._m.hessian[: self.n_u, : self.n_u]
         return np.asarray(np.linalg.solve(h, -q[: self.n_u]), dtype=float)
 
 
+def _finite(a: FloatArray) -> bool:
+    """No NaN or infinity in ``a`` (its sum is finite: one reduction, where ``all(isfinite)`` takes two; a sum
+    of numbers near 1e308 overflows and counts as not finite, which no state or plan comes near)."""
+    return math.isfinite(float((a if isinstance(a, np.ndarray) else np.asarray(a, dtype=float)).sum()))
+
+
 def _reference_finite(ref: Reference) -> bool:
-    return bool(
-        np.all(np.isfinite(ref.positions)) and np.all(np.isfinite(ref.velocities)) and np.all(np.isfinite(ref.yaw))
-    )
+    return _finite(ref.positions) and _finite(ref.velocities) and _finite(ref.yaw)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import chdtri  # the chi-square quantile (scipy.stats costs 0.35 s to import)
 
 from quadtrack.estimation.filters import FilterState, HeadingIMM, ModelEKF, heading_residual
 from quadtrack.estimation.models import (
@@ -140,7 +140,9 @@ class EstimatorConfig:
 @dataclass(frozen=True, eq=False)
 class CarEstimate:
     """The estimate at time ``t``: world-frame position (3,), heading (rad, wrapped), speed, velocity (3,), the
-    full state ``x`` and covariance ``P``, and the IMM's model probabilities (empty otherwise)."""
+    full state ``x`` and covariance ``P``, and the IMM's model probabilities (empty otherwise). Between frames
+    it is the posterior ``x_posterior`` of time ``t_posterior`` carried forward (``None`` if not known): a
+    predictor extrapolating the same posterior at every step may do so once (``ModelPredictor``)."""
 
     t: float
     position: FloatArray
@@ -150,6 +152,8 @@ class CarEstimate:
     x: FloatArray
     P: FloatArray
     mode_probabilities: FloatArray
+    t_posterior: float = math.nan
+    x_posterior: FloatArray | None = None
 
     @property
     def position_cov(self) -> FloatArray:
@@ -215,7 +219,9 @@ class CarEstimator:
         self._inputs = inputs if config.inputs == "known" else None
         self._limits = limits  # with known inputs: the car's limits shape them, as the car itself does
         self._r = np.eye(4) * config.measurement_noise
-        self._gate = chi2.ppf(config.gate_probability, 4) if config.gate_probability is not None else math.inf
+        self._gate = (
+            float(chdtri(4, 1.0 - config.gate_probability)) if config.gate_probability is not None else math.inf
+        )
         self.dim = PAPER_DIM if config.kind == "paper" else CTRA_DIM
         self._h = measurement_matrix(self.dim)
         self._filter: ModelEKF | HeadingIMM | None = None
@@ -224,6 +230,9 @@ class CarEstimator:
         self._held: _Held | None = None
         self._track_frames = 0  # frames accepted since the filter was (re-)initialized
         self.stats = EstimatorStats()
+        # (time, mean, the filter's own mean array) of the posterior the estimates are carried from
+        self._posterior: tuple[float, FloatArray, FloatArray] | None = None
+        self._carry_q: dict[float, FloatArray] = {}
 
     @property
     def mode_names(self) -> tuple[str, ...]:
@@ -251,9 +260,22 @@ class CarEstimator:
         return HeadingIMM(members, np.full(n, 1.0 / n), switch, dt)
 
     def _q(self, maneuver: ManeuverNoise) -> Callable[[float], FloatArray]:
-        """Process noise over an interval: the base q per control period, scaled to the interval."""
+        """Process noise over an interval: the base q per control period, scaled to the interval. Intervals
+        are multiples of the control period, so each Q is made once (read-only) and looked up after."""
         base = self.config.process_noise
-        return lambda interval: process_noise(self.dim, base * interval / self.dt, maneuver, interval)
+        cache: dict[float, FloatArray] = {}
+
+        def q_of(interval: float) -> FloatArray:
+            key = round(interval, 9)
+            q = cache.get(key)
+            if q is None:
+                q = process_noise(self.dim, base * interval / self.dt, maneuver, interval)
+                q.setflags(write=False)
+                if len(cache) < 4096:
+                    cache[key] = q
+            return q
+
+        return q_of
 
     def _initialize(self, z: FloatArray, t: float) -> None:
         c = self.config
@@ -416,7 +438,15 @@ class CarEstimator:
         filt = self._filter
         if filt is None:
             return None
-        x, p = filt.x.copy(), filt.P.copy()
+        posterior = self._posterior
+        if posterior is None or posterior[0] != self._t_post or posterior[2] is not filt.x:
+            # a new posterior (a frame applied, refused and restored, or a restart: each gives the filter a new
+            # mean array): its copy, shared by the estimates until the next frame, and a fresh cache of the
+            # process noise per interval
+            posterior = (self._t_post, filt.x.copy(), filt.x)
+            self._posterior = posterior
+            self._carry_q.clear()
+        x, p = posterior[1].copy(), filt.P.copy()
         interval = t - self._t_post
         if interval > _EPS:
             x, p = self._carry(filt, x, p, interval)
@@ -432,6 +462,8 @@ class CarEstimator:
             x=x,
             P=p,
             mode_probabilities=mu,
+            t_posterior=self._t_post,
+            x_posterior=posterior[1],
         )
 
     def _carry(
@@ -458,13 +490,21 @@ class CarEstimator:
         out[:PAPER_DIM] = (ex, ey, ez, eyaw, ev)
         return out, f @ p @ f.T + self._filter_q(filt, interval)
 
-    @staticmethod
-    def _filter_q(filt: ModelEKF | HeadingIMM, interval: float) -> FloatArray:
-        if isinstance(filt, HeadingIMM):
-            return sum(
-                (mu * f.q_of(interval) for f, mu in zip(filt.filters, filt.mu, strict=True)), np.zeros_like(filt.P)
-            )
-        return filt.q_of(interval)
+    def _filter_q(self, filt: ModelEKF | HeadingIMM, interval: float) -> FloatArray:
+        """The process noise over ``interval`` (the IMM's, weighted by its mode probabilities), made once per
+        posterior and interval."""
+        key = round(interval, 9)
+        q = self._carry_q.get(key)
+        if q is None:
+            if isinstance(filt, HeadingIMM):
+                q = sum(
+                    (mu * f.q_of(interval) for f, mu in zip(filt.filters, filt.mu, strict=True)),
+                    np.zeros_like(filt.P),
+                )
+            else:
+                q = filt.q_of(interval)
+            self._carry_q[key] = q
+        return q
 
     def estimate(self) -> CarEstimate | None:
         """The posterior at the last frame."""

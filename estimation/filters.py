@@ -115,6 +115,7 @@ class HeadingIMM(IMMEstimator):
         self.members: list[ModelEKF] = filters
         self._switch = switch
         self._dt = dt
+        self._powers: dict[int, FloatArray] = {}
 
     def reset(self, x: FloatArray, p: FloatArray) -> None:
         for f in self.members:
@@ -123,6 +124,15 @@ class HeadingIMM(IMMEstimator):
         self._compute_mixing_probabilities()
         self._combine(self.mu)
 
+    def _chain(self, periods: int) -> FloatArray:
+        """The Markov matrix over ``periods`` control periods (made once per length)."""
+        m = self._powers.get(periods)
+        if m is None:
+            m = np.linalg.matrix_power(self._switch, periods)
+            if len(self._powers) < 1024:
+                self._powers[periods] = m
+        return m
+
     def _align_headings(self) -> None:
         ref = float(self.members[0].x[YAW])
         for f in self.members[1:]:
@@ -130,13 +140,11 @@ class HeadingIMM(IMMEstimator):
 
     def _mixture(self, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The moment-matched mixture (mean, covariance) of the filters with ``weights``."""
-        x = np.zeros(self.members[0].x.shape)
-        for f, w in zip(self.members, weights, strict=True):
-            x += w * f.x
-        p = np.zeros(self.members[0].P.shape)
-        for f, w in zip(self.members, weights, strict=True):
-            d = f.x - x
-            p += w * (np.outer(d, d) + f.P)
+        xs = np.array([f.x for f in self.members])  # (N, dim)
+        ps = np.array([f.P for f in self.members])  # (N, dim, dim)
+        x = weights @ xs
+        d = xs - x
+        p = (d.T * weights) @ d + (weights @ ps.reshape(len(weights), -1)).reshape(ps.shape[1:])
         return x, p
 
     def _combine(self, weights: FloatArray) -> None:
@@ -147,7 +155,7 @@ class HeadingIMM(IMMEstimator):
 
     def predict_over(self, interval: float, u: FloatArray | None = None) -> None:
         """Mix and predict every model ``interval`` seconds ahead; ``x``/``P`` become the prior mixture."""
-        self.M = np.linalg.matrix_power(self._switch, max(1, round(interval / self._dt)))
+        self.M = self._chain(max(1, round(interval / self._dt)))
         self._compute_mixing_probabilities()
         self._align_headings()
         mixed = [self._mixture(w) for w in self.omega.T]

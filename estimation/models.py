@@ -221,36 +221,41 @@ def extrapolate(
     at constant speed and turn, third order otherwise); intervals longer than 0.05 s are subdivided.
     """
     times = np.asarray(times, dtype=float)
+    n = times.size
     yaw_rate = float(x[YAW_RATE]) if x.shape[0] == CTRA_DIM else 0.0
     accel = float(x[ACCEL]) if x.shape[0] == CTRA_DIM else 0.0
-    grid = np.concatenate(([0.0], times))
-    h = np.diff(grid)
-    coarse = float(h.max()) > 0.05 if h.size else False
+    yaw0, v0 = float(x[YAW]), float(x[SPEED])
+    grid = np.empty(n + 1)
+    grid[0] = 0.0
+    grid[1:] = times
+    h = grid[1:] - grid[:-1]
+    coarse = bool(n) and float(h.max()) > 0.05
     if coarse:  # subdivide long intervals so the mean-speed arc stays accurate
-        n = math.ceil(float(times[-1]) / 0.02)
-        grid = np.union1d(np.arange(n + 1) * (float(times[-1]) / n), grid)
+        steps = math.ceil(float(times[-1]) / 0.02)
+        grid = np.union1d(np.arange(steps + 1) * (float(times[-1]) / steps), grid)
         h = np.diff(grid)
     # the integral of the inputs' profile from 0 to t: t (held) or T (1 - exp(-t / T)) (decaying)
-    held = (lambda s: s) if decay_s is None else (lambda s: decay_s * -np.expm1(-s / decay_s))
-    speed = np.maximum(0.0, x[SPEED] + accel * held(grid))
-    heading = x[YAW] + yaw_rate * held(grid)
-    dyaw = np.diff(heading)
+    held = grid if decay_s is None else decay_s * -np.expm1(-grid / decay_s)
+    speed = np.maximum(0.0, v0 + accel * held)
+    heading = yaw0 + yaw_rate * held
+    chord = 0.5 * (speed[1:] + speed[:-1]) * h
     mid_heading = 0.5 * (heading[1:] + heading[:-1])
-    sinc = np.sinc(dyaw / (2.0 * math.pi))  # numpy's sinc(u) = sin(pi u) / (pi u): sin(dyaw/2) / (dyaw/2)
-    chord = 0.5 * (speed[1:] + speed[:-1]) * h * sinc
+    if yaw_rate != 0.0:  # the arc's chord: sin(dyaw / 2) / (dyaw / 2) of its length
+        half = 0.5 * (heading[1:] - heading[:-1])
+        chord *= np.divide(np.sin(half), half, out=np.ones_like(half), where=half != 0.0)
     px = np.cumsum(chord * np.cos(mid_heading))
     py = np.cumsum(chord * np.sin(mid_heading))
     if coarse:
-        keep = np.searchsorted(grid, times) - 1
-        px, py = px[keep], py[keep]
-    yaw = x[YAW] + yaw_rate * held(times)
-    v = np.maximum(0.0, x[SPEED] + accel * held(times))
-    pos = np.empty((times.size, 3))
+        keep = np.searchsorted(grid, times)
+        px, py = px[keep - 1], py[keep - 1]
+        yaw, v = heading[keep], speed[keep]
+    else:
+        yaw, v = heading[1:], speed[1:]
+    pos = np.empty((n, 3))
     pos[:, 0] = x[X] + px
     pos[:, 1] = x[Y] + py
     pos[:, 2] = x[Z]
-    vel = np.empty((times.size, 3))
+    vel = np.zeros((n, 3))
     vel[:, 0] = v * np.cos(yaw)
     vel[:, 1] = v * np.sin(yaw)
-    vel[:, 2] = 0.0
     return pos, vel, yaw

@@ -71,11 +71,20 @@ class Predictor(Protocol):
 
 class ModelPredictor:
     """Extrapolates the latest estimate with its own motion model (its state layout says which), the turn rate
-    and acceleration fading with ``decay_s`` if given."""
+    and acceleration fading with ``decay_s`` if given.
+
+    Between frames every estimate is the same posterior carried forward, so the path is extrapolated from that
+    posterior once, over a grid of the horizon's step reaching a few camera periods ahead, and each step reads
+    its horizon off the grid (the model's motion composes: carrying the posterior to now and then over the
+    horizon is the same path, exactly at constant speed, to third order in the step with acceleration).
+    """
+
+    GRID_STEPS = 64  # grid points beyond the horizon made at once (a camera period is 5 control steps)
 
     def __init__(self, decay_s: float | None = None) -> None:
         self._decay = decay_s
         self._last: CarEstimate | None = None
+        self._grid: tuple[FloatArray, float, FloatArray, FloatArray, FloatArray] | None = None  # x, h, pos, vel, yaw
 
     def observe(self, estimate: CarEstimate) -> None:
         self._last = estimate
@@ -83,8 +92,34 @@ class ModelPredictor:
     def predict(self, times: FloatArray) -> Prediction:
         if self._last is None:
             raise RuntimeError("no estimate observed yet")
-        pos, vel, yaw = extrapolate(self._last.x, times, self._decay)
-        return Prediction(np.asarray(times, dtype=float), pos, vel, yaw, "model")
+        times = np.asarray(times, dtype=float)
+        e = self._last
+        if e.x_posterior is not None and times.size and times[0] > 0.0:
+            rows = self._from_grid(e.x_posterior, e.t - e.t_posterior, times)
+            if rows is not None:
+                pos, vel, yaw = rows
+                return Prediction(times, pos, vel, yaw, "model")
+        pos, vel, yaw = extrapolate(e.x, times, self._decay)
+        return Prediction(times, pos, vel, yaw, "model")
+
+    def _from_grid(
+        self, posterior: FloatArray, since: float, times: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """The rows of the posterior's grid at ``since + times``, or ``None`` if they are not grid points."""
+        h = float(times[0])
+        index = (since + times) / h
+        k = np.rint(index)
+        if float(np.max(np.abs(index - k))) > 1e-6:
+            return None
+        last = int(k[-1])
+        grid = self._grid
+        if grid is None or grid[0] is not posterior or grid[1] != h or last >= len(grid[2]):
+            n = last + self.GRID_STEPS
+            pos, vel, yaw = extrapolate(posterior, np.arange(1, n + 1, dtype=float) * h, self._decay)
+            grid = (posterior, h, pos, vel, yaw)
+            self._grid = grid
+        rows = k.astype(np.intp) - 1
+        return grid[2][rows], grid[3][rows], grid[4][rows]
 
 
 class KnownInputsPredictor:
@@ -170,6 +205,10 @@ class PolynomialPredictor:
         self._t: deque[float] = deque(maxlen=n)
         self._p: deque[FloatArray] = deque(maxlen=n)
         self._yaw_now = 0.0
+        # The fit and its evaluation are linear in the positions: for one set of sample times (relative to
+        # now) and prediction times, positions and velocities at the horizon are fixed matrices times the
+        # window's positions. The estimator delivers at every control step, so the set repeats every step.
+        self._maps: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None  # tau, times, pos, vel
 
     def observe(self, estimate: CarEstimate) -> None:
         self._fallback.observe(estimate)
@@ -177,32 +216,54 @@ class PolynomialPredictor:
         self._p.append(estimate.position)
         self._yaw_now = estimate.yaw
 
-    def coefficients(self) -> tuple[FloatArray, float] | None:
-        """(coefficients (n+1, 3) in scaled time tau = (t - t_now) / T, T), or ``None`` if degenerate."""
+    def _window(self) -> tuple[FloatArray, float, float] | None:
+        """(tau = (t - t_now) / T, T, lambda scaled to tau), or ``None`` if too few samples or no span."""
         if len(self._t) < self.order + 1:
             return None
-        t = np.fromiter(self._t, dtype=float)
-        t_now = t[-1]
-        span = t_now - t[0]
+        t = np.fromiter(self._t, dtype=float, count=len(self._t))
+        span = t[-1] - t[0]
         if span <= 1e-9:
             return None
-        tau = (t - t_now) / span
-        lam_scaled = self.lam * span ** (1 - 2 * self.r)
+        return (t - t[-1]) / span, span, self.lam * span ** (1 - 2 * self.r)
+
+    def coefficients(self) -> tuple[FloatArray, float] | None:
+        """(coefficients (n+1, 3) in scaled time tau = (t - t_now) / T, T), or ``None`` if degenerate."""
+        window = self._window()
+        if window is None:
+            return None
+        tau, span, lam_scaled = window
         return fit_regularized_polynomial(tau, np.array(self._p), self.order, lam_scaled, self.r), span
+
+    def _linear_maps(
+        self, tau: FloatArray, span: float, lam: float, times: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """(positions, velocities) at ``times`` as matrices (N, L) acting on the window's positions (L, 3)."""
+        cached = self._maps
+        if (
+            cached is not None
+            and cached[0].shape == tau.shape
+            and cached[1].shape == times.shape
+            and float(np.max(np.abs(cached[0] - tau))) < 1e-12
+            and float(np.max(np.abs(cached[1] - times))) < 1e-12
+        ):
+            return cached[2], cached[3]
+        fit = fit_regularized_polynomial(tau, np.eye(tau.size), self.order, lam, self.r)  # (n + 1, L)
+        vander = np.vander(times / span, self.order + 1, increasing=True)
+        dvander = np.zeros_like(vander)
+        dvander[:, 1:] = vander[:, :-1] * np.arange(1, self.order + 1)
+        pos_map, vel_map = vander @ fit, dvander @ fit / span
+        self._maps = (tau.copy(), times.copy(), pos_map, vel_map)
+        return pos_map, vel_map
 
     def predict(self, times: FloatArray) -> Prediction:
         times = np.asarray(times, dtype=float)
-        fit = self.coefficients()
-        if fit is None:
+        window = self._window()
+        if window is None:
             return self._fallback.predict(times)
-        coef, span = fit
-        tau = times / span
-        vander = np.vander(tau, self.order + 1, increasing=True)
-        powers = np.arange(self.order + 1)
-        dvander = np.zeros_like(vander)
-        dvander[:, 1:] = vander[:, :-1] * powers[1:]
-        pos = vander @ coef
-        vel = dvander @ coef / span
+        pos_map, vel_map = self._linear_maps(*window, times)
+        samples = np.array(self._p)
+        pos = pos_map @ samples
+        vel = vel_map @ samples
         speed = np.hypot(vel[:, 0], vel[:, 1])
         heading = np.where(speed > 0.05, np.arctan2(vel[:, 1], vel[:, 0]), self._yaw_now)
         yaw = np.unwrap(heading)  # continuous along the horizon, starting nearest the current heading

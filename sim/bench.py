@@ -24,6 +24,7 @@ from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from quadtrack.errors import ConfigError
@@ -179,6 +180,13 @@ def run_job(job: Job) -> dict[str, Any]:
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and keeps what finished
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler is inherited: the pool ends workers by it
+    single_threaded_math()
+
+
+def single_threaded_math() -> None:
+    """One BLAS thread in this process. The loop's matrices are small: a BLAS that spreads a product over every
+    core only makes the workers of a pool fight over the cores (on 2 cores, 0.9 s a run instead of 0.57)."""
+    threadpool_limits(1)
 
 
 def _execute(jobs: list[Job], workers: int) -> Iterator[dict[str, Any]]:
@@ -284,7 +292,7 @@ def run_bench(args: argparse.Namespace) -> int:
     text = summary_markdown(order, collected, wall, workers, interrupted is not None)
     write_atomic(out / "summary.md", text)
     print(text)
-    figures = write_figures(order, collected, out)
+    figures = write_figures(order, collected, out, workers)
     for f in figures:
         print(f"figure: {f}")
     if interrupted is not None:
@@ -337,7 +345,7 @@ class Consistency:
 
 def consistency(nees_runs: list[np.ndarray]) -> Consistency | None:
     """The position ANEES of a scenario's trials (None without estimates)."""
-    from scipy.stats import chi2
+    from scipy.special import chdtri
 
     from quadtrack.metrics import steady_start
 
@@ -350,7 +358,7 @@ def consistency(nees_runs: list[np.ndarray]) -> Consistency | None:
         return None
     n = steady.shape[0]
     per_step = steady.mean(axis=0)
-    low, high = (float(v) for v in chi2.ppf([0.025, 0.975], 3 * n) / n)
+    low, high = (float(chdtri(3 * n, 1.0 - p)) / n for p in (0.025, 0.975))
     inside = float(np.mean((per_step >= low) & (per_step <= high)))
     return Consistency(float(per_step.mean()), low, high, inside)
 
@@ -401,8 +409,18 @@ def summary_markdown(
     return "\n".join(lines) + "\n"
 
 
-def write_figures(order: list[str], collected: dict[str, Collected], out: Path) -> list[Path]:
-    from quadtrack.figures import ErrorCurves, TopView, top_view_figure, tracking_error_figure
+def _draw(task: tuple[str, Any, Path, str]) -> Path:
+    from quadtrack.figures import top_view_figure, tracking_error_figure
+
+    kind, data, path, title = task
+    (tracking_error_figure if kind == "fig3" else top_view_figure)(data, path, title)
+    return path
+
+
+def write_figures(order: list[str], collected: dict[str, Collected], out: Path, workers: int = 1) -> list[Path]:
+    """Fig. 3 (error curves of every scenario) and each scenario's Fig. 2 (first and worst trial), drawn by
+    ``workers`` processes."""
+    from quadtrack.figures import ErrorCurves, TopView
 
     curves = []
     for label in order:
@@ -411,23 +429,23 @@ def write_figures(order: list[str], collected: dict[str, Collected], out: Path) 
             continue
         k = min(len(n) for n in c.norms)
         curves.append(ErrorCurves(label, c.t[:k], np.array([n[:k] for n in c.norms])))
-    paths: list[Path] = []
+    tasks: list[tuple[str, Any, Path, str]] = []
     if curves:
-        p = out / "fig3_tracking_error.png"
-        tracking_error_figure(curves, p, "Position tracking error over trials (mean ± 1 std)")
-        paths.append(p)
+        tasks.append(
+            ("fig3", curves, out / "fig3_tracking_error.png", "Position tracking error over trials (mean ± 1 std)")
+        )
     for label in order:
         c = collected.get(label)
         if c is None or c.top is None:
             continue
-        p = out / f"fig2_top_view_{_safe(label)}.png"
-        top_view_figure(TopView(label, **c.top), p, "first trial")
-        paths.append(p)
+        tasks.append(("fig2", TopView(label, **c.top), out / f"fig2_top_view_{_safe(label)}.png", "first trial"))
         if c.worst is not None and c.worst[1]["seed"] != c.top["seed"]:
-            p = out / f"fig2_top_view_{_safe(label)}_worst.png"
-            top_view_figure(TopView(label, **c.worst[1]), p, f"worst trial: steady RMSE {100 * c.worst[0]:.1f} cm")
-            paths.append(p)
-    return paths
+            title = f"worst trial: steady RMSE {100 * c.worst[0]:.1f} cm"
+            tasks.append(("fig2", TopView(label, **c.worst[1]), out / f"fig2_top_view_{_safe(label)}_worst.png", title))
+    if workers <= 1 or len(tasks) <= 1 or sys.platform == "darwin":
+        return [_draw(t) for t in tasks]
+    with mp.get_context("fork").Pool(min(workers, len(tasks)), initializer=_worker_init) as pool:
+        return pool.map(_draw, tasks)
 
 
 # -- the regression gate -------------------------------------------------------------------------------------

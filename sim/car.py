@@ -181,6 +181,7 @@ class UnicycleCar:
         self._sigma = math.sqrt(process_noise / physics_per_control) if process_noise > 0 else 0.0
         self._rng = rng
         self._noise = np.zeros((0, CAR_DIM))  # the current control period's noise, one row per physics step
+        self._noise_rows: list[list[float]] = []
         self._k = 0
         self._steps = 0
         self.time = 0.0
@@ -211,21 +212,25 @@ class UnicycleCar:
         """(x, y, z, yaw) as floats, for writing the mocap body every physics step."""
         return self._x, self._y, self._z, self._yaw
 
-    def advance(self) -> None:
-        """One physics step."""
-        yaw_rate, accel = self.program.inputs_at(self.time)
-        v_max = math.inf
-        if self._limited:
-            yaw_rate, accel = self.limits.inputs(self._v, yaw_rate, accel)
-            v_max = self.limits.max_speed_mps
-        x, y, z, yaw, v = unicycle_arc(self._x, self._y, self._z, self._yaw, self._v, yaw_rate, accel, self._dt, v_max)
-        if self._sigma > 0.0:
-            if self._k >= len(self._noise):  # one draw per control period, a row per physics step
-                self._noise = self._rng.normal(0.0, self._sigma, (self._n, CAR_DIM))
-                self._k = 0
-            w = self._noise[self._k]
-            self._k += 1
-            x, y, z, yaw, v = x + w[0], y + w[1], z + w[2], yaw + w[3], min(v_max, max(0.0, v + w[4]))
+    def advance(self, steps: int = 1) -> None:
+        """``steps`` physics steps (the plant advances a control period in one call)."""
+        x, y, z, yaw, v = self._x, self._y, self._z, self._yaw, self._v
+        dt, n_done, limited, limits, program = self._dt, self._steps, self._limited, self.limits, self.program
+        v_max = limits.max_speed_mps if limited else math.inf
+        for _ in range(steps):
+            yaw_rate, accel = program.inputs_at(n_done * dt)
+            if limited:
+                yaw_rate, accel = limits.inputs(v, yaw_rate, accel)
+            x, y, z, yaw, v = unicycle_arc(x, y, z, yaw, v, yaw_rate, accel, dt, v_max)
+            if self._sigma > 0.0:
+                if self._k >= len(self._noise):  # one draw per control period, a row per physics step
+                    self._noise = self._rng.normal(0.0, self._sigma, (self._n, CAR_DIM))
+                    self._noise_rows = self._noise.tolist()
+                    self._k = 0
+                w = self._noise_rows[self._k]
+                self._k += 1
+                x, y, z, yaw, v = x + w[0], y + w[1], z + w[2], yaw + w[3], min(v_max, max(0.0, v + w[4]))
+            n_done += 1
         self._x, self._y, self._z, self._yaw, self._v = x, y, z, yaw, v
-        self._steps += 1
-        self.time = self._steps * self._dt
+        self._steps = n_done
+        self.time = n_done * dt

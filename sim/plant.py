@@ -57,7 +57,13 @@ class Plant:
         self.scene: SceneDescription = describe(world.model)
         self.last_measurement: Measurement | None = None  # the camera's last delivered frame, with its truth flags
         self._time = 0.0
+        self._quad: QuadState | None = None  # the quad's state now, read once per control step
         world.set_car_pose(car.position, car.yaw)
+
+    def _quad_now(self) -> QuadState:
+        if self._quad is None:
+            self._quad = self.world.quad_state()
+        return self._quad
 
     @property
     def camera_stats(self) -> CameraStats:
@@ -66,9 +72,7 @@ class Plant:
     def truth(self) -> Truth:
         car = self.car
         wind = self.air.wind.copy() if self.air is not None else np.zeros(3)
-        return Truth(
-            self.world.quad_state(), car.position, car.velocity, car.yaw, car.speed, self.world.rotor_thrusts(), wind
-        )
+        return Truth(self._quad_now(), car.position, car.velocity, car.yaw, car.speed, self.world.rotor_thrusts(), wind)
 
     def unstable(self) -> bool:
         """True once MuJoCo has met a non-finite state and reset itself."""
@@ -80,7 +84,7 @@ class Plant:
         m = self.camera.measure(k, t)
         self.last_measurement = m
         frame = None if m is None else CameraFrame(m.t_capture, m.z, self.camera.config.frame)
-        quad = self.world.quad_state()
+        quad = self._quad_now()
         sensor = self.sensor
         if sensor is None:
             state = StateMeasurement(t, quad.position_m, quad.velocity_mps, quad.rpy_rad, quad.body_rates_rps)
@@ -99,19 +103,32 @@ class Plant:
 
     def advance(self) -> None:
         """One control period of physics: the air pushes (held over the period), the car moves along its truth,
-        MuJoCo steps, and the state sensor samples when it is due."""
+        MuJoCo steps, and the state sensor samples when it is due.
+
+        Nothing between the sensor's samples needs Python, so MuJoCo takes those physics steps in one call. The
+        car's truth is integrated at the physics rate and its body placed at the period's end: during tracking
+        nothing touches the car, so the quad's physics is the same as with the body moved at every step.
+        """
         car, world, sensor, rates = self.car, self.world, self.sensor, self.rates
+        n = rates.physics_per_control
         if self.air is not None:
-            quad = world.quad_state()
+            quad = self._quad_now()
             self.air.advance(self._time, rates.control_dt, quad.position_m, quad.velocity_mps)
             world.apply_force(self.air.drag_force(quad.velocity_mps, quad.quat_wxyz))
-        for i in range(rates.physics_per_control):
-            car.advance()
-            x, y, z, yaw = car.pose()
-            world.set_car_pose((x, y, z), yaw)
-            world.step()
-            if sensor is not None:
-                t = self._time + (i + 1) * rates.physics_dt
+        car.advance(n)
+        x, y, z, yaw = car.pose()
+        world.set_car_pose((x, y, z), yaw)
+        if sensor is None:
+            world.step(n)
+        else:
+            done = 0
+            for i in range(1, n + 1):
+                t = self._time + i * rates.physics_dt
                 if sensor.due(t):
+                    world.step(i - done)
+                    done = i
                     sensor.capture(t, world.quad_state())
+            if done < n:
+                world.step(n - done)
         self._time += rates.control_dt
+        self._quad = None

@@ -318,7 +318,8 @@ def _rows(rec: rr.RecordingStream, trace: Trace, scene: SceneDescription, start:
         for a in range(0, len(rows), per_chunk):
             r = rows[a : a + per_chunk]
             index = [rr.TimeColumn("sim_time", duration=t[r]), rr.TimeColumn("step", sequence=start + r)]
-            send(path, rr.LineStrips3D.columns(strips=list(paths[a : a + per_chunk])).partition([1] * len(r)), index)
+            chunk = np.ascontiguousarray(paths[a : a + per_chunk])  # (rows, points, 3): rerun's numpy fast path
+            send(path, rr.LineStrips3D.columns(strips=chunk).partition([1] * len(r)), index)
 
     quad, car = trace.quad_pos[sl], trace.car_pos[sl]
     send("world/quad", rr.Transform3D.columns(translation=quad, quaternion=_xyzw(trace.quad_quat[sl])))
@@ -326,7 +327,7 @@ def _rows(rec: rr.RecordingStream, trace: Trace, scene: SceneDescription, start:
     send("world/trail/quad", rr.Points3D.columns(positions=quad))
     send("world/trail/car", rr.Points3D.columns(positions=car))
     offset = np.stack([car + np.array([0.0, 0.0, scene.car_roof_m]), trace.target[sl]], axis=1)
-    send("world/offset", rr.LineStrips3D.columns(strips=list(offset)).partition([1] * len(t)))
+    send("world/offset", rr.LineStrips3D.columns(strips=offset).partition([1] * len(t)))
     strips("world/plan/quad", trace.block("plan", start, stop), np.arange(stop - start))
     valid = trace.est_valid[sl]
     if valid.any():

@@ -6,6 +6,7 @@ thrust limits, the car's roof height) that the recorder and the autopilot's conf
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -217,6 +218,16 @@ def read_airframe(model: mujoco.MjModel) -> Airframe:
     )
 
 
+class _Indexed:
+    """``array[index]`` written through, where the indices are not a slice."""
+
+    def __init__(self, array: np.ndarray, index: np.ndarray) -> None:
+        self._array, self._index = array, index
+
+    def __setitem__(self, key: slice, value: FloatArray) -> None:
+        self._array[self._index[key]] = value
+
+
 class World:
     """One MuJoCo model and data: the quadrotor (free body, four rotor motors) and the mocap car."""
 
@@ -229,6 +240,10 @@ class World:
         self._actuators = np.array([model.actuator(n).id for n in ROTOR_ACTUATORS])
         self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
         self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
+        first = int(self._actuators[0])
+        contiguous = np.array_equal(self._actuators, np.arange(first, first + len(self._actuators)))
+        # a view of the rotors' controls when they are consecutive actuators (as in assets/quadrotor.xml)
+        self._ctrl = self.data.ctrl[first : first + 4] if contiguous else _Indexed(self.data.ctrl, self._actuators)
         self._car_mocap = model.body(CAR_BODY).mocapid[0]
         self._mocap_pos = self.data.mocap_pos[self._car_mocap]  # views into MuJoCo's arrays
         self._mocap_quat = self.data.mocap_quat[self._car_mocap]
@@ -267,10 +282,10 @@ class World:
         A non-finite thrust is never sent: it raises ``ValueError``.
         """
         thrusts = np.asarray(thrusts_n, dtype=float)
-        if thrusts.shape != (4,) or not np.all(np.isfinite(thrusts)):
+        if thrusts.shape != (4,) or not math.isfinite(float(thrusts.sum())):
             raise ValueError(f"rotor thrusts must be 4 finite numbers, got {thrusts!r}")
-        applied = np.clip(thrusts, self._ctrl_low, self._ctrl_high)
-        self.data.ctrl[self._actuators] = applied
+        applied = np.minimum(np.maximum(thrusts, self._ctrl_low), self._ctrl_high)
+        self._ctrl[:] = applied
         return applied
 
     def set_car_pose(self, position_m: FloatArray | tuple[float, float, float], yaw_rad: float) -> None:
@@ -285,8 +300,9 @@ class World:
         """A force (N) on the quad's centre of mass in the world frame, held until changed (drag, wind)."""
         self.data.xfrc_applied[self._quad_body, 0:3] = force_world_n
 
-    def step(self) -> None:
-        mujoco.mj_step(self.model, self.data)
+    def step(self, steps: int = 1) -> None:
+        """``steps`` physics steps in one call into MuJoCo."""
+        mujoco.mj_step(self.model, self.data, steps)
 
     def unstable(self) -> bool:
         """True once MuJoCo has met a NaN, infinite or huge state and reset the simulation."""

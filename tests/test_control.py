@@ -243,10 +243,8 @@ def test_ctrl_c_caught_by_osqp_is_raised(airframe) -> None:
     mpc = LinearMPC(airframe, MPCConfig(), DT)
     real_solve = mpc._solver.solve
 
-    def interrupted(**kwargs):
-        result = real_solve(**kwargs)
-        result.info.status_val = 10  # osqp.SolverStatus.OSQP_SIGINT
-        return result
+    def interrupted():
+        return dataclasses.replace(real_solve(), status_val=10)  # osqp.SolverStatus.OSQP_SIGINT
 
     mpc._solver.solve = interrupted
     with pytest.raises(KeyboardInterrupt):

@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from quadtrack.cli import main
+from quadtrack.control.mpc import QPResult
 from quadtrack.errors import ConfigError
 from quadtrack.factory import build
 from quadtrack.geometry import rpy_to_quat
@@ -274,16 +275,11 @@ def test_intermittent_solver_failures_fall_back_to_the_plan() -> None:
     real_solve = solver.solve
     calls = {"n": 0}
 
-    class Failed:
-        x = np.full(parts.autopilot.mpc.n_z, np.nan)
-
-        class info:
-            status, status_val, iter = "maximum iterations reached", 7, 1000
-
-    def flaky(**kwargs):
+    def flaky():
         calls["n"] += 1
-        result = real_solve(**kwargs)
-        return Failed() if calls["n"] % 4 == 0 else result
+        result = real_solve()
+        failed = QPResult(np.full(result.x.shape, np.nan), result.y, "maximum iterations reached", 7, 1000)
+        return failed if calls["n"] % 4 == 0 else result
 
     solver.solve = flaky
     trace, outcome = parts.run()
@@ -298,8 +294,8 @@ def test_solver_returning_nan_is_never_applied() -> None:
     solver = parts.autopilot.mpc._solver
     real_solve = solver.solve
 
-    def poisoned(**kwargs):
-        result = real_solve(**kwargs)
+    def poisoned():
+        result = real_solve()
         result.x[:] = np.nan  # "solved", but garbage
         return result
 
