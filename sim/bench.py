@@ -53,7 +53,9 @@ SUMMARY_METRICS = (
 
 @dataclass(frozen=True)
 class Job:
-    """One run: a scenario file, its overrides, the trial's seed, and labels for the outputs."""
+    """One run: a scenario file, its overrides, the trial's seed, and labels for the outputs. With ``text``, the
+    run reads the scenario from that text (the file's content, carried to a machine without the file) and
+    ``path`` only names it."""
 
     path: str
     overrides: tuple[str, ...]
@@ -61,6 +63,7 @@ class Job:
     trial: int
     label: str
     rrd: str | None
+    text: str | None = None
 
 
 @dataclass
@@ -128,7 +131,7 @@ def run_job(job: Job) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     try:
-        scenario = load_scenario(job.path, list(job.overrides), job.seed)
+        scenario = load_scenario(job.path, list(job.overrides), job.seed, text=job.text)
         parts = factory.build(scenario)
         recorder: Recorder = NullRecorder()
         if job.rrd is not None:

@@ -1,4 +1,4 @@
-"""The ``quadtrack`` command line: ``run``, ``view``, ``render``, ``schema``, ``check``, ``bench``.
+"""The ``quadtrack`` command line: ``run``, ``view``, ``render``, ``schema``, ``check``, ``bench``, ``sweep``.
 
 Exit codes: 0 the run is ok, 1 it ended in another status (diverged, interrupted) or a bench check failed,
 2 bad input (usage, unreadable or invalid scenario) with a one-line message and no traceback.
@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from quadtrack import __version__
+from quadtrack import __version__, sweep
 from quadtrack.errors import ConfigError
 
 EXIT_OK, EXIT_STATUS, EXIT_INPUT = 0, 1, 2
@@ -105,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a value in every scenario (repeatable)",
     )
+    sweep.add_parser(sub)
     return parser
 
 
@@ -374,6 +375,7 @@ COMMANDS = {
     "schema": cmd_schema,
     "check": cmd_check,
     "bench": cmd_bench,
+    "sweep": sweep.cmd_sweep,
 }
 
 

@@ -288,15 +288,24 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
 
 def read_yaml(path: Path) -> Any:
     """The parsed YAML document of ``path``; ``ConfigError`` if unreadable, empty or not YAML."""
+    return parse_yaml(read_text(path), str(path))
+
+
+def read_text(path: Path) -> str:
+    """The text of a scenario (or other input) file; ``ConfigError`` if it cannot be read."""
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError("no such file", source=source) from None
     except IsADirectoryError:
         raise ConfigError("is a directory, not a scenario file", source=source) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"cannot read: {exc}", source=source) from None
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """The parsed YAML document ``text`` read from ``source``; ``ConfigError`` if empty or not YAML."""
     if not text.strip():
         raise ConfigError("the file is empty", source=source)
     try:
@@ -461,10 +470,13 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return data
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None, seed: int | None = None) -> Scenario:
-    """Read, override and validate a scenario file. Raises ``ConfigError``."""
+def load_scenario(
+    path: str | Path, overrides: list[str] | None = None, seed: int | None = None, text: str | None = None
+) -> Scenario:
+    """Read, override and validate a scenario file. Raises ``ConfigError``. With ``text``, that is the file's
+    content (already read, e.g. on another machine) and ``path`` only names it."""
     path = Path(path)
-    data = read_yaml(path)
+    data = read_yaml(path) if text is None else parse_yaml(text, str(path))
     if overrides or seed is not None:
         if not isinstance(data, dict):
             raise ConfigError(f"a scenario must be a mapping of keys, got {type(data).__name__}", source=str(path))
