@@ -14,6 +14,9 @@
       <default class="quad_collision">
         <geom group="3" contype="1" conaffinity="1" density="0" condim="3" friction="0.8 0.01 0.001"/>
       </default>
+      <default class="quad_gear">
+        <geom type="sphere" size="0.012" group="3" contype="1" conaffinity="1" density="0" condim="3" friction="1.0 0.01 0.001" solref="0.004 1"/>
+      </default>
       <default class="rotor">
         <!-- ctrl is rotor thrust in N along the site's z axis; max 6 N each gives thrust-to-weight 2.04. -->
         <motor ctrllimited="true" ctrlrange="0 6.0"/>
@@ -55,6 +58,19 @@
       <geom name="quad_guard_fr" class="quad_collision" type="sphere" size="0.03" pos="0.159 -0.159 0"/>
       <geom name="quad_guard_rr" class="quad_collision" type="sphere" size="0.03" pos="-0.159 -0.159 0"/>
       <geom name="quad_guard_rl" class="quad_collision" type="sphere" size="0.03" pos="-0.159 0.159 0"/>
+      <!-- landing gear: four rubber feet under the hull (a 450-class landing-gear kit: 0.14 m track, feet 0.1 m
+           below the centre of mass); the quad rests on them 0.112 m above the surface -->
+      <geom name="quad_foot_fl" class="quad_gear" pos="0.07 0.07 -0.1"/>
+      <geom name="quad_foot_fr" class="quad_gear" pos="0.07 -0.07 -0.1"/>
+      <geom name="quad_foot_rr" class="quad_gear" pos="-0.07 -0.07 -0.1"/>
+      <geom name="quad_foot_rl" class="quad_gear" pos="-0.07 0.07 -0.1"/>
+      <!-- contact switches in the feet (a touch sensor reads the normal force inside its site) -->
+      <site name="quad_foot_fl" pos="0.07 0.07 -0.1" size="0.016" group="4"/>
+      <site name="quad_foot_fr" pos="0.07 -0.07 -0.1" size="0.016" group="4"/>
+      <site name="quad_foot_rr" pos="-0.07 -0.07 -0.1" size="0.016" group="4"/>
+      <site name="quad_foot_rl" pos="-0.07 0.07 -0.1" size="0.016" group="4"/>
+      <geom name="quad_leg_l" class="quad_visual" type="capsule" size="0.005" fromto="0.07 0.07 -0.1 -0.07 0.07 -0.1" material="quad_frame"/>
+      <geom name="quad_leg_r" class="quad_visual" type="capsule" size="0.005" fromto="0.07 -0.07 -0.1 -0.07 -0.07 -0.1" material="quad_frame"/>
 
       <site name="quad_imu" pos="0 0 0" size="0.01" rgba="1 1 0 1" group="4"/>
       <!-- Rotor sites on the rotor plane (z = 0, through the centre of mass); thrust acts along site z. -->
@@ -84,6 +100,10 @@
     <framepos name="quad_pos" objtype="site" objname="quad_imu"/>
     <framequat name="quad_quat" objtype="site" objname="quad_imu"/>
     <framelinvel name="quad_linvel" objtype="site" objname="quad_imu"/>
+    <touch name="quad_touch_fl" site="quad_foot_fl"/>
+    <touch name="quad_touch_fr" site="quad_foot_fr"/>
+    <touch name="quad_touch_rr" site="quad_foot_rr"/>
+    <touch name="quad_touch_rl" site="quad_foot_rl"/>
   </sensor>
 
   <keyframe>

@@ -1,7 +1,9 @@
 <mujoco model="quadtrack scene">
   <!-- The world: z up, SI units. The physics timestep is set from the scenario's physics rate at load time
        (sim/world.py); the value here is the default 500 Hz. -->
-  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" density="0" viscosity="0"/>
+  <!-- elliptic friction cones with impratio 10: stiff friction, so a quad standing on the moving car does not
+       creep under its jolts (MuJoCo's own advice against slip); they matter only in contact -->
+  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" density="0" viscosity="0" cone="elliptic" impratio="10"/>
 
   <include file="quadrotor.xml"/>
   <include file="car.xml"/>

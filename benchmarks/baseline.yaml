@@ -1,4 +1,5 @@
-# Regression gate for `.ci/run`: `quadtrack bench scenarios/paper scenarios/hard scenarios/traffic scenarios/real --trials 5
+# Regression gate for `.ci/run`: `quadtrack bench scenarios/paper scenarios/hard scenarios/traffic scenarios/real
+# scenarios/landing --trials 5
 # --check benchmarks/baseline.yaml`. Every trial must end ok and meet every bound. The bounds sit about 30 % above
 # the worst of five trials measured on main (the figure in each comment), so that a real regression fails and
 # run-to-run noise does not; the issue targets (5 cm, 10 cm for the poor camera, 2 cm for the paper) are in the README.
@@ -128,4 +129,52 @@ scenarios:
     tracking.pos_rmse_steady_m: {max: 0.045}    # worst 0.0327 m
     tracking.pos_err_max_steady_m: {max: 0.15}    # worst 0.109 m
     camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+  landing-braking:
+    tracking.pos_rmse_steady_m: {max: 0.025}    # worst 0.0169 m (the tracking part)
+    landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
+    landing.position_error_m: {max: 0.10}    # worst 0.029 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.29 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.11 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.02 s
+    solver.not_solved: {max: 0}
+  landing-circle-2:
+    tracking.pos_rmse_steady_m: {max: 0.020}    # worst 0.0147 m (the tracking part)
+    landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
+    landing.position_error_m: {max: 0.10}    # worst 0.012 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.32 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.07 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.86 s
+    solver.not_solved: {max: 0}
+  landing-real-straight-5:
+    tracking.pos_rmse_steady_m: {max: 0.055}    # worst 0.0397 m (the tracking part)
+    landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
+    landing.position_error_m: {max: 0.10}    # worst 0.029 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.19 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.06 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.06 s
+    solver.not_solved: {max: 1}    # worst 1
+  landing-straight-1.25:
+    tracking.pos_rmse_steady_m: {max: 0.020}    # worst 0.0139 m (the tracking part)
+    landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
+    landing.position_error_m: {max: 0.10}    # worst 0.012 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.32 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.04 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.54 s
+    solver.not_solved: {max: 0}
+  landing-straight-14:
+    tracking.pos_rmse_steady_m: {max: 0.060}    # worst 0.0457 m (the tracking part)
+    landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
+    landing.position_error_m: {max: 0.10}    # worst 0.031 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.34 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.07 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.76 s
+    solver.not_solved: {max: 0}
+  landing-straight-5:
+    tracking.pos_rmse_steady_m: {max: 0.025}    # worst 0.0170 m (the tracking part)
+    landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
+    landing.position_error_m: {max: 0.10}    # worst 0.014 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.30 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.05 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.58 s
     solver.not_solved: {max: 0}

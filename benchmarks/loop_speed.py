@@ -27,6 +27,7 @@ from quadtrack.world import World, load_model
 
 def physics_only(physics_hz: int, control_hz: int, seconds: float) -> float:
     world = World(load_model(physics_hz))
+    world.set_contacts(False)  # as the plant steps a quad flying clear of the car and the floor
     per_control = physics_hz // control_hz
     periods = round(seconds * control_hz)
     t0 = time.perf_counter()

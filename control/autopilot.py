@@ -15,6 +15,7 @@ the position and heading of its first state measurement.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ from typing import Literal
 import numpy as np
 
 from quadtrack.control.disturbance import CommandLog, DisturbanceObserver, Propagator
+from quadtrack.control.landing import LandingConfig, LandingPlanner, Phase
 from quadtrack.control.model import ATT, POS, VEL, YAW, state_vector
 from quadtrack.control.mpc import LinearMPC, MPCResult, Reference
 from quadtrack.estimation.estimator import CarEstimate, CarEstimator, FrameOutcome
@@ -61,11 +63,13 @@ class CameraFrame:
 
 @dataclass(frozen=True, eq=False)
 class Observation:
-    """Everything the autopilot receives at control time ``t``."""
+    """Everything the autopilot receives at control time ``t``: its state measurement, a camera frame if one
+    arrived, and whether a contact switch in its landing gear is closed."""
 
     t: float
     state: StateMeasurement
     frame: CameraFrame | None
+    gear_contact: bool = False
 
 
 @dataclass(frozen=True)
@@ -83,6 +87,7 @@ class AutopilotConfig:
         observer_time_constant_s: how fast that estimate follows.
         camera_position_body_m, camera_rotation_body: the camera's mount in the body frame (position (3,),
             camera-to-body rotation (3, 3)), for frames seen in the camera's frame.
+        landing: land on the car (``control.landing``); ``None`` tracks it for the whole flight.
     """
 
     offset_m: tuple[float, float, float] = (0.0, 0.0, 1.0)
@@ -96,6 +101,7 @@ class AutopilotConfig:
     camera_rotation_body: tuple[tuple[float, float, float], ...] = field(
         default=((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # assets/quadrotor.xml's quad_down
     )
+    landing: LandingConfig | None = None
 
     @property
     def floor_above_car_m(self) -> float:
@@ -108,8 +114,9 @@ class StepLog:
     received as the world pose it gave the estimator, what became of it, the capture times of earlier gated-out
     frames it applied after all (a maneuver, not outliers), the car's predicted positions (P, 3) (``None``
     without an estimate), the reference it tracked,
-    the MPC's result, the state (12,) it flew on (its measurement carried to now) and its disturbance estimate
-    (3,; zero without offset-free tracking)."""
+    the MPC's result, the state (12,) it flew on (its measurement carried to now), its disturbance estimate
+    (3,; zero without offset-free tracking) and its mission phase (``control.landing``; ``track`` throughout
+    a tracking flight)."""
 
     estimate: CarEstimate | None
     frame_world: FloatArray | None
@@ -120,6 +127,7 @@ class StepLog:
     mpc: MPCResult
     state: FloatArray
     disturbance: FloatArray
+    phase: Phase = "track"
 
 
 class Autopilot:
@@ -141,6 +149,16 @@ class Autopilot:
         self._states: deque[tuple[float, FloatArray]] = deque(maxlen=64)  # (t, the state flown on)
         self._camera_position = np.array(config.camera_position_body_m, dtype=float)
         self._camera_rotation = np.array(config.camera_rotation_body, dtype=float)
+        self._landing = (
+            None
+            if config.landing is None
+            else LandingPlanner(config.landing, config.offset_m[2], config.floor_above_car_m, mpc.dt, mpc.P)
+        )
+        self._last_frame_t = -np.inf
+
+    @property
+    def landing(self) -> LandingPlanner | None:
+        return self._landing
 
     @property
     def disturbance(self) -> FloatArray:
@@ -156,7 +174,8 @@ class Autopilot:
         else:
             x = state_vector(measured.position_m, measured.velocity_mps, measured.rpy_rad, measured.body_rates_rps)
         yaw = self.mpc.model.yaw
-        if self._observer is not None and last is not None and measured.t > last[0].t:
+        standing = self._landing is not None and self._landing.phase == "landed"  # the pad holds it: no push
+        if self._observer is not None and last is not None and measured.t > last[0].t and not standing:
             pieces = self._commands.pieces(last[0].t, measured.t)
             predicted = self._propagator.propagate(last[1], yaw, pieces, self._observer.estimate)
             self._observer.update(measured.velocity_mps, predicted[VEL])
@@ -186,6 +205,8 @@ class Autopilot:
             self._hold_yaw = float(x[YAW])
             self._hold = Reference.hold(x[POS], self._hold_yaw, self.mpc.P)
         frame = obs.frame
+        if frame is not None:
+            self._last_frame_t = obs.t
         frame_world = None if frame is None else self._in_world(frame)
         if frame is None:
             update = self.estimator.step(obs.t)
@@ -194,6 +215,16 @@ class Autopilot:
         lap("estimation")
         estimate = update.estimate
         predicted: FloatArray | None = None
+        landing = self._landing
+        plan = None
+        if landing is not None:
+            if estimate is None:
+                landing.abort(float(x[POS][2]))
+            else:
+                tilt = math.acos(max(-1.0, min(1.0, math.cos(float(x[ATT][0])) * math.cos(float(x[ATT][1])))))
+                age = obs.t - self._last_frame_t
+                relative = float(np.hypot(*(x[VEL][0:2] - estimate.velocity[0:2])))
+                plan = landing.step(obs.t, x[POS], estimate.position, age, obs.gear_contact, tilt, relative)
         if estimate is None:
             reference = self._hold
         else:
@@ -201,19 +232,30 @@ class Autopilot:
             pred = self.predictor.predict(self._horizon_times)
             predicted = pred.positions
             yaw = pred.yaw if self.config.yaw == "follow" else np.full(self.mpc.P, self._hold_yaw)
-            reference = Reference(
-                pred.positions + self._offset,
-                pred.velocities,
-                yaw,
-                pred.positions[:, 2] + self.config.floor_above_car_m,
-            )
+            car_z = pred.positions[:, 2]
+            if plan is None:
+                reference = Reference(
+                    pred.positions + self._offset, pred.velocities, yaw, car_z + self.config.floor_above_car_m
+                )
+            else:  # the landing's heights above the car, over the car's centre once the landing has begun
+                positions = pred.positions + self._offset
+                if plan.phase != "track":
+                    positions[:, 0:2] = pred.positions[:, 0:2]
+                positions[:, 2] = car_z + plan.heights
+                velocities = pred.velocities.copy()
+                velocities[:, 2] += plan.rates
+                reference = Reference(positions, velocities, yaw, car_z + plan.floors)
         lap("prediction")
         disturbance = self.disturbance
         x_mpc = x if self.mpc.n == x.size else np.concatenate([x, self._commands.delivered(obs.t)])
-        result = self.mpc.solve(x_mpc, reference, disturbance if self._observer is not None else None)
+        if plan is not None and plan.idle:
+            result = self.mpc.idle(x_mpc)
+        else:
+            result = self.mpc.solve(x_mpc, reference, disturbance if self._observer is not None else None)
         self._commands.add(obs.t, result.wrench - self.mpc.allocator.hover_wrench)
         lap("mpc")
+        phase: Phase = "track" if landing is None else landing.phase
         log = StepLog(
-            estimate, frame_world, update.frame, update.reaccepted, predicted, reference, result, x, disturbance
+            estimate, frame_world, update.frame, update.reaccepted, predicted, reference, result, x, disturbance, phase
         )
         return result.thrusts, log

@@ -675,6 +675,15 @@ class LinearMPC:
         self._plan = z[: self.n_u].copy()
         return self._result(x_dev, self._plan, res.status, True, res.iterations, t0, None, disturbance)
 
+    def idle(self, x: FloatArray) -> MPCResult:
+        """The rotors at their least thrust (a quad standing on its gear), without a solve; the next solve
+        starts cold. The predicted states are ``x`` held."""
+        self._z_prev = self._y_prev = self._plan = None
+        thrusts = self.airframe.thrust_min_n.copy()
+        x = np.asarray(x, dtype=float)
+        predicted = np.tile(np.where(np.isfinite(x), x, 0.0), (self.P, 1))
+        return MPCResult(self.allocator.thrusts_to_wrench(thrusts), thrusts, predicted, "idle", True, 0, 0.0, None)
+
     def _fallback(self, x: FloatArray, status: str, iters: int, t0: float) -> MPCResult:
         """Not solved: the next input of the previous plan if there is one, else hover."""
         self.not_solved += 1

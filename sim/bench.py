@@ -147,6 +147,7 @@ def run_job(job: Job) -> dict[str, Any]:
             scenario.world_kind,
             scenario.limits.max_steady_error_m,
             job.overrides,
+            scenario.quad.mission.kind,
         ).to_dict()
     except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
         reason = f"{type(exc).__name__}: {exc}"
@@ -405,11 +406,51 @@ def summary_markdown(
         row.append(str(sum(int(_get(m, "solver.not_solved") or 0) for m in ms)))
         row.append(str(sum(_get(m, "tracking.settle_time_s") is None for m in ms)))
         lines.append("| " + " | ".join(row) + " |")
+    lines += landing_table(order, collected)
     bad = [m for c in collected.values() for m in c.metrics if m["status"] != "ok"]
     if bad:
         lines += ["", "Runs that did not end ok:", ""]
         lines += [f"- {m['scenario']} seed {m['seed']}: {m['status']} ({m['reason']})" for m in bad]
     return "\n".join(lines) + "\n"
+
+
+LANDING_METRICS = (
+    ("touchdown error (cm)", "landing.position_error_m", 100.0),
+    ("sink speed (m/s)", "landing.vertical_speed_mps", 1.0),
+    ("sideways speed (m/s)", "landing.horizontal_speed_mps", 1.0),
+    ("touchdown (s)", "landing.touchdown_time_s", 1.0),
+    ("stayed (s)", "landing.stayed_s", 1.0),
+)
+
+
+def landing_table(order: list[str], collected: dict[str, Collected]) -> list[str]:
+    """The landing scenarios' table (none without one): success rate, attempts and the touchdown figures
+    (mean ± std over trials), and what failed."""
+    rows = []
+    for label in order:
+        c = collected.get(label)
+        ms = [m for m in (c.metrics if c is not None else []) if m.get("landing")]
+        if not ms:
+            continue
+        landed = sum(bool(m["landing"]["success"]) for m in ms)
+        row = [label, f"{landed}/{len(ms)}", _mean_std([float(m["landing"]["attempts"]) for m in ms])]
+        for _, key, scale in LANDING_METRICS:
+            vals = [_get(m, key) for m in ms]
+            row.append(_mean_std([v * scale if isinstance(v, int | float) else None for v in vals]))
+        reasons = [m["landing"]["reason"] for m in ms if m["landing"]["reason"]]
+        row.append(", ".join(f"{r} x{reasons.count(r)}" for r in sorted(set(reasons))) or "-")
+        rows.append("| " + " | ".join(row) + " |")
+    if not rows:
+        return []
+    head = ["scenario", "landed", "attempts", *(name for name, _, _ in LANDING_METRICS), "failures"]
+    return [
+        "",
+        "Landing (from the truth: the feet on the car's pad; speeds relative to the car just before touchdown):",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+        *rows,
+    ]
 
 
 def _draw(task: tuple[str, Any, Path, str]) -> Path:

@@ -209,7 +209,7 @@ class UnicycleCar:
         return np.array([self._v * math.cos(self._yaw), self._v * math.sin(self._yaw), 0.0])
 
     def pose(self) -> tuple[float, float, float, float]:
-        """(x, y, z, yaw) as floats, for writing the mocap body every physics step."""
+        """(x, y, z, yaw) as floats (yaw continuous), for placing the car's body."""
         return self._x, self._y, self._z, self._yaw
 
     def advance(self, steps: int = 1) -> None:

@@ -206,6 +206,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario.world_kind,
         scenario.limits.max_steady_error_m,
         args.overrides,
+        scenario.quad.mission.kind,
     ).to_dict()
     if args.metrics is not None:
         with finishing():
@@ -237,6 +238,18 @@ def summary(m: dict[str, Any], rrd: Path | None, metrics_path: Path | None) -> s
         f"median {so['solve_ms_median'] or 0:.2f} ms, p99 {so['solve_ms_p99'] or 0:.2f} ms",
         f"  camera      {ca['measurements']} frames, {ca['dropped']} dropped, {ca['rejected']} rejected",
     ]
+    la = m.get("landing")
+    if la:
+        tries = f"{la['attempts']} attempt" + ("s" if la["attempts"] != 1 else "")
+        if la["touchdown_time_s"] is None:
+            lines.append(f"  landing     failed: {la['reason']} ({tries})")
+        else:
+            verdict = "landed" if la["success"] else f"failed: {la['reason']}"
+            lines.append(
+                f"  landing     {verdict}; touchdown at {la['touchdown_time_s']:.2f} s, "
+                f"{_cm(la['position_error_m'])} from the pad centre, sinking {la['vertical_speed_mps']:.2f} m/s, "
+                f"sideways {la['horizontal_speed_mps']:.2f} m/s, stayed {la['stayed_s']:.1f} s ({tries})"
+            )
     if rrd is not None:
         lines.append(f"  recording   {rrd}  (quadtrack view {rrd})")
     if metrics_path is not None:

@@ -74,6 +74,8 @@ KEYS: dict[str, tuple[str, str]] = {
     "quad.start.y_m": ("m", "quad start position, y"),
     "quad.start.z_m": ("m", "quad start altitude"),
     "quad.start.yaw_deg": ("deg", "quad start heading"),
+    "quad.mission.kind": ("", "`track` the car for the whole run, or `land` on its roof"),
+    "quad.mission.start_s": ("s", "a landing begins then (tracking until then)"),
     "quad.offset_m": ("m", "where the quad should be relative to the car, world frame"),
     "quad.yaw": ("", "`follow` the car's heading or `hold` the start heading"),
     "quad.rotor_time_constant_s": ("s", "first-order thrust lag per rotor (MuJoCo actuator dynamics); the MPC "

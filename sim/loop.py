@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 
+from quadtrack.control.landing import PHASES
 from quadtrack.geometry import FloatArray
 from quadtrack.limits import Limits
 from quadtrack.rates import Rates
@@ -62,6 +63,7 @@ class LoopConfig:
         return round(self.duration_s * self.rates.control_hz)
 
 
+PHASE_CODES = {name: i for i, name in enumerate(PHASES)}
 BLOCK_ROWS = 1024  # rows per recorded block: the trace's heavy rows live this long; one Rerun chunk each
 
 
@@ -80,6 +82,7 @@ class Trace:
     capacity: int
     dt: float
     mode_names: tuple[str, ...] = ()
+    landing: bool = False  # the flight's mission is to land on the car
     steps: int = 0
     t: FloatArray = field(init=False)
     quad_pos: FloatArray = field(init=False)
@@ -108,6 +111,10 @@ class Trace:
     solved: np.ndarray = field(init=False)
     iterations: np.ndarray = field(init=False)
     solve_ms: FloatArray = field(init=False)
+    phase: np.ndarray = field(init=False)  # the autopilot's mission phase, an index into control.landing.PHASES
+    feet_on_pad: np.ndarray = field(init=False)  # the truth: how many feet stand on the car's landing pad
+    gear_above_pad: FloatArray = field(init=False)  # the truth: the lowest foot's height above the pad (m)
+    other_contact: np.ndarray = field(init=False)  # the truth: any other part of the quad touching anything
     pred_car_block: FloatArray = field(init=False)
     plan_block: FloatArray = field(init=False)
     meas_t: list[float] = field(default_factory=list)
@@ -133,6 +140,10 @@ class Trace:
         self.solved = np.zeros(k, dtype=bool)
         self.iterations = np.zeros(k, dtype=np.int64)
         self.solve_ms = nan()
+        self.phase = np.zeros(k, dtype=np.int8)
+        self.feet_on_pad = np.zeros(k, dtype=np.int8)
+        self.gear_above_pad = nan()
+        self.other_contact = np.zeros(k, dtype=bool)
         rows = min(BLOCK_ROWS, max(k, 1))
         self.pred_car_block = np.full((rows, p, 3), np.nan)
         self.plan_block = np.full((rows, p, 3), np.nan)
@@ -211,6 +222,10 @@ class Trace:
         self.solved[k] = result.solved
         self.iterations[k] = result.iterations
         self.solve_ms[k] = result.solve_time_s * 1e3
+        self.phase[k] = PHASE_CODES[log.phase]
+        self.feet_on_pad[k] = truth.feet_on_pad
+        self.gear_above_pad[k] = truth.gear_above_pad_m
+        self.other_contact[k] = truth.other_contact
         for t_capture in log.reaccepted:  # earlier frames shown to be a maneuver, applied after all
             i = len(self.meas_t) - 1 - self.meas_t[::-1].index(t_capture)
             self.meas_outcome[i] = "reaccepted"
@@ -280,7 +295,13 @@ def run(
     recorder = recorder or NullRecorder()
     dt = config.rates.control_dt
     offset = config.offset_m
-    trace = Trace(horizon=autopilot.mpc.P, capacity=config.steps, dt=dt, mode_names=autopilot.estimator.mode_names)
+    trace = Trace(
+        horizon=autopilot.mpc.P,
+        capacity=config.steps,
+        dt=dt,
+        mode_names=autopilot.estimator.mode_names,
+        landing=autopilot.landing is not None,
+    )
     status: Status = "ok"
     reason: str | None = None
     recorder.begin(trace, plant.scene, config.duration_s)
@@ -326,7 +347,7 @@ def run(
         dropped=cam.dropped + cam.out_of_view,
         rejected=trace.meas_outcome.count("rejected"),
         not_solved=int(np.count_nonzero(~trace.view("solved"))),
-        solves=trace.steps,
+        solves=trace.steps - int(np.count_nonzero(trace.view("phase") == PHASE_CODES["landed"])),  # idle: none
     )
     t_rec = time.perf_counter()
     with finishing():

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import tempfile
+import typing
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -83,6 +84,21 @@ class CameraCounts(_Part):
     outliers_rejected: int = _f("", "of those, the ones the estimator refused")
 
 
+class Landing(_Part):
+    """How a landing went (runs with ``quad.mission.kind: land``), from the truth: the feet on the pad."""
+
+    success: bool = _f(
+        "", "the quad touched down on the pad and stood on it, upright and without a bounce, for at least 2 s"
+    )
+    attempts: int = _f("", "descents the autopilot began (an aborted one climbs back and tries again)")
+    touchdown_time_s: float | None = _f("s", "when a foot first touched the pad (null: never)")
+    position_error_m: float | None = _f("m", "gear centre to pad centre at touchdown, horizontal")
+    vertical_speed_mps: float | None = _f("m/s", "the quad's sink speed relative to the car just before touchdown")
+    horizontal_speed_mps: float | None = _f("m/s", "its horizontal speed relative to the car just before touchdown")
+    stayed_s: float | None = _f("s", "time on the pad from touchdown (gaps under 0.1 s are contact chatter)")
+    reason: str | None = _f("", "why it failed: timed out, missed, bounced, slid off, tipped (null on success)")
+
+
 class Metrics(_Part):
     """One run's metrics."""
 
@@ -107,6 +123,9 @@ class Metrics(_Part):
     camera: CameraCounts
     stages_s: dict[str, float] = _f("s", "wall time of each loop stage")
     overrides: list[str] = _f("", "the --set overrides the run was made with (its scenario file is the rest)")
+    landing: Landing | None = Field(
+        default=None, description="a landing run's outcome (null for tracking runs, whose metrics cover the run)"
+    )
 
     @classmethod
     def failed(cls, scenario: str, seed: int, reason: str, wall_time_s: float, world: WorldKind = "ideal") -> Metrics:
@@ -154,6 +173,9 @@ def contract_table() -> str:
     def walk(model: type[BaseModel], prefix: str) -> None:
         for name, info in model.model_fields.items():
             sub = info.annotation
+            parts = [a for a in typing.get_args(sub) if a is not type(None)]
+            if len(parts) == 1 and isinstance(parts[0], type) and issubclass(parts[0], BaseModel):
+                sub = parts[0]  # an optional section
             if isinstance(sub, type) and issubclass(sub, BaseModel):
                 walk(sub, f"{prefix}{name}.")
                 continue
@@ -214,15 +236,22 @@ def compute(
     world: WorldKind = "ideal",
     max_steady_error_m: float | None = None,
     overrides: Sequence[str] = (),
+    mission: Literal["track", "land"] = "track",
 ) -> Metrics:
     """The metrics of a finished run. A run that ended ``ok`` but never tracked (steady RMSE above
-    ``max_steady_error_m``, or never within ``SETTLE_M`` of its target) gets the status ``not_tracking``."""
+    ``max_steady_error_m``, or never within ``SETTLE_M`` of its target) gets the status ``not_tracking``. A
+    landing run's tracking figures cover its tracking part (before the landing began); ``landing`` says how
+    the landing went."""
     k = trace.steps
-    err = tracking_error(trace)
+    if mission == "land":
+        phase = trace.view("phase")
+        began = np.flatnonzero(phase != 0)
+        k = int(began[0]) if began.size else k
+    err = tracking_error(trace)[:k]
     norm = np.linalg.norm(err, axis=1) if k else np.zeros(0)
     half = steady_start(k)
     steady = norm[half:]
-    vel_err = trace.view("quad_vel") - trace.view("car_vel")
+    vel_err = (trace.view("quad_vel") - trace.view("car_vel"))[:k]
     valid = trace.view("est_valid")
     est_err = trace.view("est_pos")[valid] - trace.view("car_pos")[valid]
     yaw_err = wrap_angles(trace.view("est_yaw")[valid] - trace.view("car_yaw")[valid])
@@ -260,7 +289,7 @@ def compute(
             vel_rmse_steady_mps=_num(_rms(np.linalg.norm(vel_err[half:], axis=1))),
             pos_err_final_m=_num(float(norm[-1])) if k else None,
             pos_bias_steady_m=_num(float(np.linalg.norm(err[half:].mean(axis=0)))) if k > half else None,
-            settle_time_s=settle_time(trace.view("t"), norm),
+            settle_time_s=settle_time(trace.view("t")[:k], norm),
         ),
         estimation=Estimation(
             pos_rmse_m=_num(_rms(np.linalg.norm(est_err, axis=1))),
@@ -286,6 +315,84 @@ def compute(
         ),
         stages_s={name: float(v) for name, v in outcome.stage_s.items()},
         overrides=list(overrides),
+        landing=landing_outcome(trace) if mission == "land" else None,
+    )
+
+
+STAY_S = 2.0  # a landing succeeds when the quad stands on the pad this long after touchdown
+CHATTER_S = 0.1  # feet off the pad for less than this is contact chatter, not a bounce
+TIPPED_DEG = 30.0
+
+
+def landing_outcome(trace: Trace) -> Landing:
+    """How a landing went, from the truth the trace kept: when the feet first touched the pad, the relative
+    speeds just before, where on the pad, and whether the quad stayed on it upright."""
+    from quadtrack.control.landing import PHASES
+
+    t, phase, on = trace.view("t"), trace.view("phase"), trace.view("feet_on_pad") > 0
+    descend = PHASES.index("descend")
+    attempts = int(np.count_nonzero((phase == descend) & (np.r_[-1, phase[:-1]] != descend)))
+    touched = np.flatnonzero(on)
+    if not touched.size:
+        began = phase != 0
+        missed = bool(np.any(trace.view("other_contact")[began]))
+        return Landing(
+            success=False,
+            attempts=attempts,
+            touchdown_time_s=None,
+            position_error_m=None,
+            vertical_speed_mps=None,
+            horizontal_speed_mps=None,
+            stayed_s=None,
+            reason="missed" if missed else "timed out",
+        )
+    gap = max(1, math.ceil(CHATTER_S / trace.dt))
+    stretches = []  # (first step on the pad, last step of the stretch, whether it ended by leaving the pad)
+    i = int(touched[0])
+    while i < trace.steps:
+        end, off, j = i, 0, i + 1
+        while j < trace.steps:
+            if on[j]:
+                end, off = j, 0
+            else:
+                off += 1
+                if off >= gap:
+                    break
+            j += 1
+        stretches.append((i, end, off >= gap))
+        later = touched[touched > j]
+        if not later.size:
+            break
+        i = int(later[0])
+    rpy = trace.view("quad_rpy")
+
+    def judged(stretch: tuple[int, int, bool]) -> tuple[float, str | None]:
+        first, last, left = stretch
+        stayed = float(t[last] - t[first]) + trace.dt
+        if float(np.degrees(np.max(np.abs(rpy[first : last + 1, 0:2])))) > TIPPED_DEG:
+            return stayed, "tipped"
+        if left:
+            rel = trace.view("quad_pos")[last + 1 :] - trace.view("car_pos")[last + 1 :]
+            slid = rel.size and float(np.max(np.hypot(rel[:, 0], rel[:, 1]))) > 0.2
+            return stayed, "slid off" if slid else "bounced"
+        return stayed, None if stayed >= STAY_S else "timed out"
+
+    # the landing is the first touchdown the quad stayed on; without one, the first touchdown says what failed
+    verdicts = [(s, *judged(s)) for s in stretches]
+    held = [v for v in verdicts if v[2] is None]
+    (i0, _, _), stayed, reason = held[0] if held else verdicts[0]
+    before = max(i0 - 1, 0)
+    rel_v = trace.view("quad_vel")[before] - trace.view("car_vel")[before]
+    offset = trace.view("quad_pos")[i0, 0:2] - trace.view("car_pos")[i0, 0:2]
+    return Landing(
+        success=reason is None,
+        attempts=attempts,
+        touchdown_time_s=float(t[i0]),
+        position_error_m=float(np.hypot(*offset)),
+        vertical_speed_mps=float(abs(rel_v[2])),
+        horizontal_speed_mps=float(np.hypot(rel_v[0], rel_v[1])),
+        stayed_s=stayed,
+        reason=reason,
     )
 
 

@@ -8,6 +8,7 @@ autopilot's rotor command and ``advance``s the physics by one control period.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,11 +22,14 @@ from quadtrack.rates import Rates
 from quadtrack.sensing import StateSensor
 from quadtrack.world import QuadState, SceneDescription, World, describe
 
+GEAR_SWITCH_N = 0.3  # a foot's contact switch closes above this normal force (a quarter of the weight is ~3 N)
+
 
 @dataclass(frozen=True, eq=False)
 class Truth:
     """The true state at one instant: the quadrotor's rigid body, the car's position (3,), velocity (3,),
-    heading (rad, wrapped) and speed (m/s), the thrusts the rotors deliver (4,) and the wind (3,)."""
+    heading (rad, wrapped) and speed (m/s), the thrusts the rotors deliver (4,), the wind (3,), and what the
+    quad touches."""
 
     quad: QuadState
     car_position: FloatArray
@@ -34,6 +38,9 @@ class Truth:
     car_speed: float
     rotor_thrusts: FloatArray
     wind: FloatArray
+    feet_on_pad: int = 0  # how many of the quad's feet stand on the car's landing pad
+    gear_above_pad_m: float = math.inf  # the lowest foot's height above the pad's surface
+    other_contact: bool = False  # any other part of the quad touching anything (the floor, the car's edge)
 
 
 class Plant:
@@ -58,7 +65,15 @@ class Plant:
         self.last_measurement: Measurement | None = None  # the camera's last delivered frame, with its truth flags
         self._time = 0.0
         self._quad: QuadState | None = None  # the quad's state now, read once per control step
-        world.set_car_pose(car.position, car.yaw)
+        # above this altitude nothing can touch the quad within a control period: 0.35 m above the car's roof
+        # (the quad's lowest part is 0.11 m below its centre; 0.24 m is a fall at 12 m/s for 20 ms)
+        self._contact_height_m = self.scene.car_roof_m + 0.35
+        self._place_car()
+
+    def _place_car(self) -> None:
+        """The car's body at its truth now."""
+        x, y, z, yaw = self.car.pose()
+        self.world.set_car_pose((x, y, z), yaw)
 
     def _quad_now(self) -> QuadState:
         if self._quad is None:
@@ -72,7 +87,13 @@ class Plant:
     def truth(self) -> Truth:
         car = self.car
         wind = self.air.wind.copy() if self.air is not None else np.zeros(3)
-        return Truth(self._quad_now(), car.position, car.velocity, car.yaw, car.speed, self.world.rotor_thrusts(), wind)
+        feet, other = self.world.contacts()
+        quad = self._quad_now()
+        world = self.world
+        above = world.gear_above_pad()
+        return Truth(
+            quad, car.position, car.velocity, car.yaw, car.speed, world.rotor_thrusts(), wind, feet, above, other
+        )
 
     def unstable(self) -> bool:
         """True once MuJoCo has met a non-finite state and reset itself."""
@@ -95,7 +116,8 @@ class Plant:
             latest = sensor.latest(t)
             assert latest is not None, "a primed sensor has delivered by its first step"
             state = latest
-        return Observation(t, state, frame)
+        touching = bool(np.any(self.world.gear_touch() > GEAR_SWITCH_N))
+        return Observation(t, state, frame, touching)
 
     def actuate(self, thrusts_n: FloatArray) -> FloatArray:
         """Command the rotors (N); returns the thrusts applied (clipped to each rotor's range)."""
@@ -106,8 +128,8 @@ class Plant:
         MuJoCo steps, and the state sensor samples when it is due.
 
         Nothing between the sensor's samples needs Python, so MuJoCo takes those physics steps in one call. The
-        car's truth is integrated at the physics rate and its body placed at the period's end: during tracking
-        nothing touches the car, so the quad's physics is the same as with the body moved at every step.
+        car's truth is integrated at the physics rate; its body, which MuJoCo moves over the period with the
+        truth's velocity, is put back on the truth at the period's end.
         """
         car, world, sensor, rates = self.car, self.world, self.sensor, self.rates
         n = rates.physics_per_control
@@ -115,9 +137,14 @@ class Plant:
             quad = self._quad_now()
             self.air.advance(self._time, rates.control_dt, quad.position_m, quad.velocity_mps)
             world.apply_force(self.air.drag_force(quad.velocity_mps, quad.quat_wxyz))
+        # no collision detection while the quad is too high to touch the car or the floor within the period
+        world.set_contacts(float(self._quad_now().position_m[2]) < self._contact_height_m)
+        # the truth over the period first; MuJoCo then moves the car's body along the chord from its pose now
+        # to the truth's at the period's end (and anything standing on its roof with it)
+        start = np.array(car.pose())
         car.advance(n)
-        x, y, z, yaw = car.pose()
-        world.set_car_pose((x, y, z), yaw)
+        rate = (np.array(car.pose()) - start) / rates.control_dt
+        world.set_car_velocity(rate[0:3], float(rate[3]))
         if sensor is None:
             world.step(n)
         else:
@@ -132,3 +159,4 @@ class Plant:
                 world.step(n - done)
         self._time += rates.control_dt
         self._quad = None
+        self._place_car()

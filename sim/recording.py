@@ -24,6 +24,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from quadtrack.control.landing import PHASES
 from quadtrack.geometry import matrices_to_quats, quat_to_matrix, yaws_to_quats
 from quadtrack.loop import Outcome, Trace
 from quadtrack.metrics import steady_start, tracking_error, umask_mode
@@ -69,8 +70,9 @@ def _rgba8(rgba: np.ndarray) -> np.ndarray:
     return np.clip(np.round(np.asarray(rgba) * 255), 0, 255).astype(np.uint8)
 
 
-def blueprint(duration_s: float, camera_images: bool = False) -> rrb.Blueprint:
-    """The default layout: the world (eye on the quad), the error plots in cm, the rest in tabs."""
+def blueprint(duration_s: float, camera_images: bool = False, landing: bool = False) -> rrb.Blueprint:
+    """The default layout: the world (eye on the quad), the error plots in cm, the rest in tabs (with a landing,
+    its first tab the height above the pad and the feet on it)."""
     eye = rrb.EyeControls3D(
         kind=rrb.Eye3DKind.Orbital,
         tracking_entity="world/quad/eye",
@@ -106,6 +108,11 @@ def blueprint(duration_s: float, camera_images: bool = False) -> rrb.Blueprint:
         ),
         rrb.TimeSeriesView(name="Tracking error (cm), steady half", origin="/plots/tracking_error", time_ranges=steady),
         rrb.Tabs(
+            *(
+                [rrb.TimeSeriesView(name="Landing: height above the pad (cm), feet on it", origin="/plots/landing")]
+                if landing
+                else []
+            ),
             rrb.TimeSeriesView(
                 name="Estimation and prediction error (cm)",
                 contents=["/plots/estimation_error/**", "/plots/prediction_error/**"],
@@ -155,7 +162,7 @@ class RerunRecorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.partial.unlink(missing_ok=True)
         rec = rr.RecordingStream(APP_ID, recording_id=self.name)
-        rec.save(self.partial, default_blueprint=blueprint(duration_s, self.wants_images))
+        rec.save(self.partial, default_blueprint=blueprint(duration_s, self.wants_images, trace.landing))
         rec.send_recording_name(self.name)
         self._rec, self._scene = rec, scene
         _static(rec, scene, trace, self.wants_images)
@@ -364,6 +371,26 @@ def _rows(rec: rr.RecordingStream, trace: Trace, scene: SceneDescription, start:
     scalars("plots/solver/iterations", trace.iterations[sl])
     scalars("plots/disturbance/estimate", trace.disturbance[sl])
     scalars("plots/wind/truth", trace.wind[sl])
+    if trace.landing:
+        _landing(rec, trace, scene, start, stop, times)
+
+
+def _landing(
+    rec: rr.RecordingStream, trace: Trace, scene: SceneDescription, start: int, stop: int, times: list[rr.TimeColumn]
+) -> None:
+    """The landing's truth (height of the feet above the pad, feet on it) and its phases as events."""
+    sl = slice(start, stop)
+    above = CM * trace.gear_above_pad[sl]
+    rec.send_columns("plots/landing/feet_above_pad", indexes=times, columns=rr.Scalars.columns(scalars=above))
+    feet = trace.feet_on_pad[sl].astype(float)
+    rec.send_columns("plots/landing/feet_on_pad", indexes=times, columns=rr.Scalars.columns(scalars=feet))
+    before = int(trace.phase[start - 1]) if start > 0 else 0  # a run begins tracking
+    phases = np.r_[before, trace.phase[sl].astype(int)]
+    steps = start + np.flatnonzero(phases[1:] != phases[:-1])  # where a new phase begins
+    if steps.size:
+        at = [rr.TimeColumn("sim_time", duration=trace.t[steps]), rr.TimeColumn("step", sequence=steps)]
+        text = [f"landing: {PHASES[int(trace.phase[k])]}" for k in steps]
+        rec.send_columns("events", indexes=at, columns=rr.TextLog.columns(text=text, level=["INFO"] * len(text)))
 
 
 def _frames(rec: rr.RecordingStream, trace: Trace, done: int, everything: bool) -> int:

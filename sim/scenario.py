@@ -24,6 +24,7 @@ from quadtrack.aero import WorldConfig
 from quadtrack.camera import CameraConfig
 from quadtrack.car import CarConfig
 from quadtrack.control.autopilot import AutopilotConfig
+from quadtrack.control.landing import LandingConfig
 from quadtrack.control.mpc import MPCConfig, OSQPSettings
 from quadtrack.errors import ConfigError
 from quadtrack.estimation.estimator import EstimatorConfig
@@ -91,8 +92,16 @@ class ModelError(Section):
     inertia: Annotated[float, Field(gt=-0.5, le=1.0)] = 0.0
 
 
+class MissionSection(Section):
+    """What the flight is for: ``track`` the car throughout, or ``land`` on it from ``start_s`` on."""
+
+    kind: Literal["track", "land"] = "track"
+    start_s: Annotated[float, Field(ge=0.0, le=MAX_DURATION_S)] = 8.0
+
+
 class QuadSection(Section):
     start: QuadStart = QuadStart()
+    mission: MissionSection = MissionSection()
     offset_m: tuple[Finite, Finite, Finite] = _AUTOPILOT.offset_m
     yaw: Literal["follow", "hold"] = _AUTOPILOT.yaw  # follow the car's heading, or hold the start heading
     rotor_time_constant_s: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
@@ -244,8 +253,16 @@ class Scenario(Section):
         return "realistic" if self.preset == "realistic" else "custom"
 
     def autopilot_config(
-        self, car_roof_m: float, camera_position_body_m: tuple[float, float, float], camera_rotation_body: Any
+        self,
+        car_roof_m: float,
+        camera_position_body_m: tuple[float, float, float],
+        camera_rotation_body: Any,
+        gear_height_m: float = 0.0,
     ) -> AutopilotConfig:
+        mission = self.quad.mission
+        landing = None
+        if mission.kind == "land":
+            landing = LandingConfig(start_s=mission.start_s, pad_height_m=car_roof_m, gear_height_m=gear_height_m)
         return AutopilotConfig(
             offset_m=self.quad.offset_m,
             yaw=self.quad.yaw,
@@ -255,6 +272,7 @@ class Scenario(Section):
             offset_free=self.mpc.offset_free,
             camera_position_body_m=camera_position_body_m,
             camera_rotation_body=camera_rotation_body,
+            landing=landing,
         )
 
     def estimator_config(self) -> EstimatorConfig:

@@ -15,7 +15,7 @@ import numpy as np
 
 from quadtrack.control.airframe import Airframe
 from quadtrack.control.allocation import allocation_matrix
-from quadtrack.geometry import FloatArray, quat_to_matrix, quat_to_rpy, yaw_to_quat
+from quadtrack.geometry import FloatArray, quat_to_matrix, quat_to_rpy, wrap_angle
 from quadtrack.paths import SCENE_XML
 
 # MuJoCo's free joint: qpos = [position (3), quaternion wxyz (4)], qvel = [linear velocity in the world
@@ -26,6 +26,10 @@ FREE_LINVEL, FREE_ANGVEL = slice(0, 3), slice(3, 6)
 QUAD_BODY = "quad"
 QUAD_JOINT = "quad_root"
 CAR_BODY = "car"
+CAR_JOINTS = ("car_x", "car_y", "car_yaw")
+CAR_PAD = "car_pad"  # the landing pad's collision geom on the roof
+QUAD_GEAR = ("quad_foot_fl", "quad_foot_fr", "quad_foot_rr", "quad_foot_rl")  # geoms (and sites of the same name)
+GEAR_TOUCH = ("quad_touch_fl", "quad_touch_fr", "quad_touch_rr", "quad_touch_rl")  # the feet's touch sensors
 CAR_ROOF_SITE = "car_roof"  # on top of the car's roof: the height the MPC's floor is measured from
 CAMERA = "quad_down"
 ROTOR_ACTUATORS = ("thrust_front_left", "thrust_front_right", "thrust_rear_right", "thrust_rear_left")
@@ -129,6 +133,8 @@ class SceneDescription:
     camera_position_body_m: FloatArray
     camera_rotation_body: FloatArray
     allocation: FloatArray  # (4, 4): wrench [Fz, tau] = allocation @ rotor thrusts
+    gear_height_m: float = 0.0  # the centre of mass above the surface the quad stands on (its feet's bottom)
+    pad_half_size_m: tuple[float, float] = (0.0, 0.0)  # the landing pad's half length and half width
 
     @property
     def rotor_labels(self) -> tuple[str, ...]:
@@ -150,7 +156,14 @@ def describe(model: mujoco.MjModel, scene_xml: Path = SCENE_XML) -> SceneDescrip
         camera_position_body_m=model.camera(CAMERA).pos.copy(),
         camera_rotation_body=quat_to_matrix(model.camera(CAMERA).quat),
         allocation=allocation_matrix(read_airframe(model)),
+        gear_height_m=gear_height(model),
+        pad_half_size_m=(float(model.geom(CAR_PAD).size[0]), float(model.geom(CAR_PAD).size[1])),
     )
+
+
+def gear_height(model: mujoco.MjModel) -> float:
+    """How high the quad's centre of mass stands above a flat surface its feet rest on (m)."""
+    return max(-(float(model.geom(n).pos[2]) - float(model.geom(n).size[0])) for n in QUAD_GEAR)
 
 
 @dataclass(frozen=True)
@@ -229,7 +242,7 @@ class _Indexed:
 
 
 class World:
-    """One MuJoCo model and data: the quadrotor (free body, four rotor motors) and the mocap car."""
+    """One MuJoCo model and data: the quadrotor (free body, four rotor motors) and the car (joints x, y, yaw)."""
 
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
@@ -244,11 +257,22 @@ class World:
         contiguous = np.array_equal(self._actuators, np.arange(first, first + len(self._actuators)))
         # a view of the rotors' controls when they are consecutive actuators (as in assets/quadrotor.xml)
         self._ctrl = self.data.ctrl[first : first + 4] if contiguous else _Indexed(self.data.ctrl, self._actuators)
-        self._car_mocap = model.body(CAR_BODY).mocapid[0]
-        self._mocap_pos = self.data.mocap_pos[self._car_mocap]  # views into MuJoCo's arrays
-        self._mocap_quat = self.data.mocap_quat[self._car_mocap]
+        # the car's joints x, y, yaw: consecutive in qpos and qvel (views into MuJoCo's arrays)
+        car_q = [model.joint(n).qposadr[0] for n in CAR_JOINTS]
+        car_v = [model.joint(n).dofadr[0] for n in CAR_JOINTS]
+        if car_q != list(range(car_q[0], car_q[0] + 3)) or car_v != list(range(car_v[0], car_v[0] + 3)):
+            raise ValueError(f"the car's joints {CAR_JOINTS} must follow each other in the model")
+        self._car_qpos = self.data.qpos[car_q[0] : car_q[0] + 3]
+        self._car_qvel = self.data.qvel[car_v[0] : car_v[0] + 3]
+        self._car_height = 0.0
         self._camera = model.camera(CAMERA).id
         self._quad_body = model.body(QUAD_BODY).id
+        self._pad = model.geom(CAR_PAD).id
+        self._feet = {model.geom(n).id for n in QUAD_GEAR}
+        self._foot_radius = float(model.geom(QUAD_GEAR[0]).size[0])
+        self._pad_half_height = float(model.geom(CAR_PAD).size[2])
+        self._geom_body = model.geom_bodyid.copy()
+        self._touch_adr = np.array([model.sensor(n).adr[0] for n in GEAR_TOUCH])
         self._instability = [self.data.warning[int(w)] for w in _INSTABILITY_WARNINGS]
         self.reset_to_keyframe("hover")
 
@@ -289,8 +313,49 @@ class World:
         return applied
 
     def set_car_pose(self, position_m: FloatArray | tuple[float, float, float], yaw_rad: float) -> None:
-        self._mocap_pos[:] = position_m
-        self._mocap_quat[:] = yaw_to_quat(yaw_rad)
+        """Place the car (its origin, heading in rad); its velocity is kept. The body drives on flat ground: the
+        height of the unicycle truth (eq. 3 has no vertical dynamics; its process noise walks z by a millimetre
+        a period, which would shake anything on the roof) is kept for ``car_pose`` only."""
+        self._car_qpos[0] = position_m[0]
+        self._car_qpos[1] = position_m[1]
+        self._car_qpos[2] = yaw_rad
+        self._car_height = float(position_m[2])
+
+    def set_car_velocity(self, velocity_mps: FloatArray | tuple[float, float, float], yaw_rate_rps: float) -> None:
+        """The car's horizontal world velocity (of (3,), z unused) and yaw rate, which MuJoCo integrates until
+        they are set again."""
+        self._car_qvel[0] = velocity_mps[0]
+        self._car_qvel[1] = velocity_mps[1]
+        self._car_qvel[2] = yaw_rate_rps
+
+    def gear_touch(self) -> FloatArray:
+        """The feet's contact switches: the normal force each foot's touch sensor reads (N, (4,))."""
+        return self.data.sensordata[self._touch_adr].copy()
+
+    def gear_above_pad(self) -> float:
+        """The truth: how high the quad's lowest foot is above the landing pad's surface (m)."""
+        data = self.data
+        feet = min(float(data.geom_xpos[g, 2]) - self._foot_radius for g in self._feet)
+        pad_top = float(data.geom_xpos[self._pad, 2]) + self._pad_half_height
+        return feet - pad_top
+
+    def contacts(self) -> tuple[int, bool]:
+        """The truth about what the quad touches: how many of its feet are on the landing pad, and whether any
+        part of it touches anything else (the floor, the car off the pad, the pad with anything but a foot)."""
+        data = self.data
+        feet_on_pad: set[int] = set()
+        other = False
+        for i in range(data.ncon):
+            c = data.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if self._geom_body[g1] != self._quad_body and self._geom_body[g2] != self._quad_body:
+                continue
+            quad_geom, thing = (g1, g2) if self._geom_body[g1] == self._quad_body else (g2, g1)
+            if thing == self._pad and quad_geom in self._feet:
+                feet_on_pad.add(quad_geom)
+            else:
+                other = True
+        return len(feet_on_pad), other
 
     def rotor_thrusts(self) -> FloatArray:
         """The thrusts the rotors deliver now (N): the commands, or with a rotor lag the lagged values."""
@@ -303,6 +368,12 @@ class World:
     def step(self, steps: int = 1) -> None:
         """``steps`` physics steps in one call into MuJoCo."""
         mujoco.mj_step(self.model, self.data, steps)
+
+    def set_contacts(self, on: bool) -> None:
+        """Turn MuJoCo's collision detection on or off (off while nothing can touch: a third of a step's cost)."""
+        flags = self.model.opt.disableflags
+        off = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        self.model.opt.disableflags = (flags & ~off) if on else (flags | off)
 
     def unstable(self) -> bool:
         """True once MuJoCo has met a NaN, infinite or huge state and reset the simulation."""
@@ -320,9 +391,10 @@ class World:
         )
 
     def car_pose(self) -> tuple[FloatArray, float]:
-        """The car's pose from MuJoCo's data (its mocap pose): origin position (3,) and heading (rad)."""
-        quat = self.data.mocap_quat[self._car_mocap]
-        return self.data.mocap_pos[self._car_mocap].copy(), float(quat_to_rpy(quat)[2])
+        """The car's pose: its body's place and heading (rad, wrapped) from MuJoCo's joints, and the truth's
+        height (see ``set_car_pose``): origin position (3,)."""
+        q = self._car_qpos
+        return np.array([q[0], q[1], self._car_height]), wrap_angle(float(q[2]))
 
     def camera_pose(self) -> tuple[FloatArray, FloatArray]:
         """The downward camera's world position and its optical axis (unit vector it looks along)."""

@@ -87,8 +87,9 @@ def test_linear_model_matches_mujoco_transition_fd(airframe, yaw: float) -> None
     a_mj = np.zeros((2 * nv, 2 * nv))
     b_mj = np.zeros((2 * nv, model.nu))
     mujoco.mjd_transitionFD(model, data, 1e-6, True, a_mj, b_mj, None, None)
-    # reorder MuJoCo's [dpos, drot, vel, angvel] into ours [pos, vel, att, rate]
-    order = np.r_[0:3, 6:9, 3:6, 9:12]
+    # reorder MuJoCo's [dpos, drot, (car dofs), vel, angvel, (car dofs)] into ours [pos, vel, att, rate]
+    dof = model.joint("quad_root").dofadr[0]
+    order = np.r_[dof : dof + 3, nv + dof : nv + dof + 3, dof + 3 : dof + 6, nv + dof + 3 : nv + dof + 6]
     a_mj = a_mj[np.ix_(order, order)]
     b_mj = b_mj[order] @ np.linalg.inv(Allocator(airframe).matrix)  # per unit wrench
     h = model.opt.timestep

@@ -11,6 +11,7 @@ import pytest
 from quadtrack.loop import Outcome, Trace
 from quadtrack.metrics import (
     SETTLE_M,
+    Landing,
     Metrics,
     compute,
     contract_table,
@@ -101,7 +102,18 @@ def test_readme_metrics_table_is_the_contract() -> None:
     ``python -c 'from quadtrack.metrics import contract_table; print(contract_table())'``)."""
     assert contract_table() in README
     documented = set(re.findall(r"^\| `([a-z_.0-9]+)` \|", contract_table(), re.MULTILINE))
-    assert documented == dotted_keys(Metrics.failed("x", 0, "r", 0.0).to_dict())
+    landing = Landing(
+        success=False,
+        attempts=0,
+        touchdown_time_s=None,
+        position_error_m=None,
+        vertical_speed_mps=None,
+        horizontal_speed_mps=None,
+        stayed_s=None,
+        reason="timed out",
+    )
+    record = Metrics.failed("x", 0, "r", 0.0).model_copy(update={"landing": landing})  # a landing run's sections
+    assert documented == dotted_keys(record.to_dict())
 
 
 def test_anees_of_a_consistent_filter_and_of_an_overconfident_one() -> None:

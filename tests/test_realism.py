@@ -197,7 +197,8 @@ def test_lagged_model_matches_mujoco_transition_fd() -> None:
     ac, bc = hover_continuous(airframe, 0.0, tau)
     ad, bd = discretize(ac, bc, h)
     act = slice(2 * nv, 2 * nv + na)
-    order = np.r_[0:3, 6:9, 3:6, 9:12]  # MuJoCo [dpos, drot, vel, angvel] -> ours [pos, vel, att, rate]
+    dof = model.joint("quad_root").dofadr[0]  # MuJoCo [dpos, drot, (car), vel, angvel, (car)] -> ours
+    order = np.r_[dof : dof + 3, nv + dof : nv + dof + 3, dof + 3 : dof + 6, nv + dof + 3 : nv + dof + 6]
     # the lag: act(k+1) = e^(-h/tau) act + (1 - e^(-h/tau)) ctrl, per rotor = per wrench component
     np.testing.assert_allclose(np.diag(a_mj[act, act]), ad[LAG, LAG][0, 0], rtol=1e-6)
     np.testing.assert_allclose(np.diag(b_mj[act]), bd[LAG][0, 0], rtol=1e-6)

@@ -1,0 +1,182 @@
+"""Landing on the moving car: the autopilot's phases (without MuJoCo), the contact physics, the closed loop and
+the landing metrics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from quadtrack.cli import main
+from quadtrack.control.landing import PHASES, LandingConfig, LandingPlanner
+from quadtrack.factory import build
+from quadtrack.loop import Trace
+from quadtrack.metrics import compute, landing_outcome
+from quadtrack.paths import SCENARIOS
+from quadtrack.scenario import load_scenario
+from quadtrack.world import World, load_model
+
+DT, P = 0.02, 30
+TRACK = 1.0  # the tracking height above the car's origin
+CONFIG = LandingConfig(start_s=1.0)
+TOUCH = CONFIG.touchdown_height_m
+
+
+def _fly(planner: LandingPlanner, t0: float, t1: float, offset_xy=(0.0, 0.0), contact_below: float = -1.0, **kw):
+    """Step the planner from t0 to t1 with the quad exactly at its planned height over the car plus an offset;
+    the gear's switches close once the planned height is below ``contact_below``."""
+    plans = []
+    height = TRACK
+    for t in np.arange(t0, t1, DT):
+        own = np.array([offset_xy[0], offset_xy[1], height])
+        plan = planner.step(float(t), own, np.zeros(3), 0.0, height < contact_below, **kw)
+        plans.append((float(t), plan))
+        height = float(plan.heights[0])
+    return plans
+
+
+def test_the_phases_of_a_landing_and_its_descent_profile() -> None:
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    plans = _fly(planner, 0.0, 6.0, contact_below=TOUCH + 0.001)
+    phases = [p.phase for _, p in plans]
+    first = {name: next(t for t, p in plans if p.phase == name) for name in ("approach", "descend", "landed")}
+    assert phases[0] == "track" and first["approach"] == pytest.approx(1.0)
+    assert first["descend"] == pytest.approx(1.0 + CONFIG.settle_s, abs=DT)  # aligned from the start
+    assert phases[-1] == "landed" and planner.attempts == 1
+    descent = [p for _, p in plans if p.phase == "descend"]
+    rates = np.array([p.rates[0] for p in descent])
+    assert set(np.round(rates, 3)) <= {-CONFIG.descent_speed_mps, -CONFIG.final_speed_mps, 0.0}
+    # fast while high, slow over the last slow_from_m: the touchdown speed is the final one
+    for p in descent:
+        assert np.all(np.diff(p.heights) <= 1e-12) and np.all(p.floors < p.heights)
+        slow = p.heights < TOUCH + CONFIG.slow_from_m - 1e-9
+        assert np.all(p.rates[slow & (p.heights > TOUCH - CONFIG.press_m + 1e-9)] == -CONFIG.final_speed_mps)
+    landed = [p for _, p in plans if p.phase == "landed"]
+    assert all(p.idle for p in landed) and not any(p.idle for _, p in plans if p.phase != "landed")
+
+
+def test_a_descent_off_the_centre_pauses_then_aborts_climbs_and_tries_again() -> None:
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    _fly(planner, 0.0, 2.2)  # descending over the centre
+    assert planner.phase == "descend"
+    low = TOUCH + 0.1
+    own = np.array([CONFIG.hold_m + 0.01, 0.0, low])  # off the centre close above the pad: the descent holds
+    plan = planner.step(2.3, own, np.zeros(3), 0.0, False)
+    assert plan.phase == "descend" and np.allclose(plan.rates, 0.0) and np.ptp(plan.heights) == 0.0
+    own[0] = CONFIG.abort_m + 0.01  # further off: abort
+    assert planner.step(2.32, own, np.zeros(3), 0.0, False).phase == "climb"
+    plans = _fly(planner, 2.34, 6.0)  # back over the centre: climb to the offset, approach, descend again
+    phases = [p.phase for _, p in plans]
+    assert "approach" in phases and phases.index("approach") < phases.index("descend")
+    climb = [p for _, p in plans if p.phase == "climb"]
+    assert climb and all(r >= 0.0 for p in climb for r in p.rates)
+    assert planner.attempts == 2
+
+
+def test_no_frames_or_a_tilted_touchdown_climb_instead_of_landing() -> None:
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    _fly(planner, 0.0, 2.0)
+    assert planner.step(2.0, np.array([0.0, 0.0, 0.8]), np.zeros(3), 0.6, False).phase == "climb"  # car unseen
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    _fly(planner, 0.0, 3.5)
+    own = np.array([0.0, 0.0, TOUCH])
+    tilted = math.radians(CONFIG.hold_tilt_deg + 5.0)
+    assert planner.step(3.5, own, np.zeros(3), 0.0, True, tilted).phase == "climb"  # idling would tip it over
+
+
+def test_a_quad_standing_on_a_turning_braking_car_stays_put() -> None:
+    """Friction holds a quad with idle rotors on the pad of a car that turns (1 m/s^2 sideways) and brakes (1.5
+    m/s^2), the car's body following a noisy truth as the plant moves it."""
+    world = World(load_model(500))
+    rng = np.random.default_rng(0)
+    world.set_car_pose((0.0, 0.0, 0.0), 0.0)
+    world.set_quad_pose(np.array([0.0, 0.0, TOUCH + 0.003]), np.array([1.0, 0.0, 0.0, 0.0]))
+    world.set_rotor_thrusts(np.zeros(4))
+    pose, v = np.zeros(4), 2.0
+    quad_velocity = world.data.qvel[world.model.joint("quad_root").dofadr[0] :][:6]
+    quad_velocity[0], quad_velocity[5] = v, 0.5  # moving with the car, as after a touchdown
+    for k in range(300):
+        t = k * DT
+        rate = 0.5 if t < 3.0 else 0.0
+        accel = -1.5 if t >= 4.0 else 0.0
+        start = pose.copy()
+        dyaw = rate * DT
+        pose[0] += v * DT * math.cos(pose[3] + dyaw / 2) + rng.normal(0.0, 1e-3)
+        pose[1] += v * DT * math.sin(pose[3] + dyaw / 2) + rng.normal(0.0, 1e-3)
+        pose[3] += dyaw + rng.normal(0.0, 1e-3)
+        v = max(0.0, v + accel * DT)
+        velocity = (pose - start) / DT
+        world.set_car_velocity(velocity[0:3], float(velocity[3]))
+        world.step(10)
+        world.set_car_pose((pose[0], pose[1], 0.0), float(pose[3]))
+    quad = world.quad_state()
+    feet, other = world.contacts()
+    assert feet >= 1 and not other and abs(world.gear_above_pad()) < 0.003  # standing on its feet, on the pad
+    assert float(np.hypot(*(quad.position_m[0:2] - pose[0:2]))) < 0.009  # 6.6 mm; 11 mm without elliptic cones
+    assert abs(float(quad.position_m[2]) - TOUCH) < 0.005
+
+
+def test_a_landing_on_the_car_at_14_mps() -> None:
+    scenario = load_scenario(SCENARIOS / "landing" / "straight_14.yaml")
+    trace, outcome = build(scenario).run()
+    m = compute(trace, outcome, scenario.label, scenario.seed, mission="land").to_dict()
+    la = m["landing"]
+    assert outcome.status == "ok" and la["success"] and la["attempts"] == 1, la
+    assert la["position_error_m"] < 0.10 and la["vertical_speed_mps"] <= 0.5 and la["horizontal_speed_mps"] <= 0.3
+    assert la["stayed_s"] >= 2.0 and la["touchdown_time_s"] > scenario.quad.mission.start_s
+    landed = trace.view("phase") == PHASES.index("landed")
+    assert landed[-1] and np.all(trace.view("thrusts")[landed] == 0.0)  # rotors idle on the pad
+    assert np.all(trace.view("feet_on_pad")[-10:] > 0) and abs(trace.view("car_speed")[-1] - 14.0) < 0.1
+    assert m["solver"]["solves"] == trace.steps - int(np.count_nonzero(landed))  # idle steps are no solves
+    # the tracking figures cover the tracking part only (before the landing began)
+    assert m["tracking"]["pos_rmse_steady_m"] < 0.10 and m["tracking"]["pos_err_final_m"] < 0.10
+
+
+def test_tracking_runs_have_no_landing_section_and_keep_their_phase() -> None:
+    scenario = load_scenario(SCENARIOS / "paper" / "straight_1.25.yaml", ["duration_s=3.0"])
+    trace, outcome = build(scenario).run()
+    assert not np.any(trace.view("phase")) and not trace.landing
+    assert compute(trace, outcome, "x", 0).landing is None
+
+
+def _trace(on: list[int], dt: float = DT) -> Trace:
+    trace = Trace(horizon=P, capacity=len(on), dt=dt)
+    k = len(on)
+    trace.steps = k
+    trace.t[:k] = np.arange(k) * dt
+    trace.phase[:k] = PHASES.index("descend")
+    trace.feet_on_pad[:k] = on
+    trace.quad_pos[:k] = [0.02, 0.0, TOUCH]
+    trace.car_pos[:k] = 0.0
+    trace.quad_vel[:k] = [0.1, 0.0, -0.3]
+    trace.car_vel[:k] = 0.0
+    trace.quad_rpy[:k] = 0.0
+    trace.other_contact[:k] = False
+    return trace
+
+
+def test_landing_metrics_tell_chatter_from_a_bounce() -> None:
+    settled = [0] * 10 + [4] * 150
+    chatter = [0] * 10 + [4, 0] * 75  # one step off at a time: contact chatter
+    bounced = [0] * 10 + [4] * 5 + [0] * 20 + [4] * 125  # off for 0.4 s after touching
+    la = landing_outcome(_trace(settled))
+    assert la.success and la.touchdown_time_s == pytest.approx(0.2) and la.position_error_m == pytest.approx(0.02)
+    assert la.vertical_speed_mps == pytest.approx(0.3) and la.horizontal_speed_mps == pytest.approx(0.1)
+    assert landing_outcome(_trace(chatter)).success
+    first = landing_outcome(_trace(bounced))  # the second touchdown held: it counts, from its own time
+    assert first.success and first.touchdown_time_s == pytest.approx(0.7)
+    short = landing_outcome(_trace([0] * 10 + [4] * 5 + [0] * 20))
+    assert not short.success and short.reason == "bounced"
+    assert landing_outcome(_trace([0] * 50)).reason == "timed out"
+    tipped = _trace(settled)
+    tipped.quad_rpy[100:, 0] = math.radians(40.0)
+    assert landing_outcome(tipped).reason == "tipped"
+
+
+def test_a_bad_mission_is_one_line_naming_the_field(tmp_path, capsys) -> None:
+    code = main(
+        ["run", str(SCENARIOS / "landing" / "straight_1.25.yaml"), "--no-rrd", "--set", "quad.mission.kind=fly"]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and "quad.mission.kind" in err and len(err.strip().splitlines()) == 1
