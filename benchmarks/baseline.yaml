@@ -133,48 +133,48 @@ scenarios:
   landing-braking:
     tracking.pos_rmse_steady_m: {max: 0.025}    # worst 0.0169 m (the tracking part)
     landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
-    landing.position_error_m: {max: 0.10}    # worst 0.029 m
-    landing.vertical_speed_mps: {max: 0.5}    # worst 0.29 m/s
-    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.11 m/s
-    landing.stayed_s: {min: 2.0}    # least 5.02 s
+    landing.position_error_m: {max: 0.10}    # worst 0.030 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.35 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.13 m/s
+    landing.stayed_s: {min: 2.0}    # least 3.76 s
     solver.not_solved: {max: 0}
   landing-circle-2:
     tracking.pos_rmse_steady_m: {max: 0.020}    # worst 0.0147 m (the tracking part)
     landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
-    landing.position_error_m: {max: 0.10}    # worst 0.012 m
+    landing.position_error_m: {max: 0.10}    # worst 0.010 m
     landing.vertical_speed_mps: {max: 0.5}    # worst 0.32 m/s
-    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.07 m/s
-    landing.stayed_s: {min: 2.0}    # least 5.86 s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.12 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.90 s
     solver.not_solved: {max: 0}
   landing-real-straight-5:
     tracking.pos_rmse_steady_m: {max: 0.055}    # worst 0.0397 m (the tracking part)
     landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
-    landing.position_error_m: {max: 0.10}    # worst 0.029 m
-    landing.vertical_speed_mps: {max: 0.5}    # worst 0.19 m/s
-    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.06 m/s
-    landing.stayed_s: {min: 2.0}    # least 5.06 s
+    landing.position_error_m: {max: 0.10}    # worst 0.032 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.28 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.10 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.14 s
     solver.not_solved: {max: 1}    # worst 1
   landing-straight-1.25:
     tracking.pos_rmse_steady_m: {max: 0.020}    # worst 0.0139 m (the tracking part)
     landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
-    landing.position_error_m: {max: 0.10}    # worst 0.012 m
-    landing.vertical_speed_mps: {max: 0.5}    # worst 0.32 m/s
-    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.04 m/s
-    landing.stayed_s: {min: 2.0}    # least 5.54 s
+    landing.position_error_m: {max: 0.10}    # worst 0.015 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.33 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.06 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.90 s
     solver.not_solved: {max: 0}
   landing-straight-14:
     tracking.pos_rmse_steady_m: {max: 0.060}    # worst 0.0457 m (the tracking part)
     landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
-    landing.position_error_m: {max: 0.10}    # worst 0.031 m
+    landing.position_error_m: {max: 0.10}    # worst 0.032 m
     landing.vertical_speed_mps: {max: 0.5}    # worst 0.34 m/s
-    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.07 m/s
-    landing.stayed_s: {min: 2.0}    # least 5.76 s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.11 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.68 s
     solver.not_solved: {max: 0}
   landing-straight-5:
     tracking.pos_rmse_steady_m: {max: 0.025}    # worst 0.0170 m (the tracking part)
     landing.success: {min: 1}    # 5/5; the bounds below are the issue's targets
-    landing.position_error_m: {max: 0.10}    # worst 0.014 m
-    landing.vertical_speed_mps: {max: 0.5}    # worst 0.30 m/s
-    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.05 m/s
-    landing.stayed_s: {min: 2.0}    # least 5.58 s
+    landing.position_error_m: {max: 0.10}    # worst 0.012 m
+    landing.vertical_speed_mps: {max: 0.5}    # worst 0.33 m/s
+    landing.horizontal_speed_mps: {max: 0.3}    # worst 0.12 m/s
+    landing.stayed_s: {min: 2.0}    # least 5.88 s
     solver.not_solved: {max: 0}

@@ -217,14 +217,11 @@ class Autopilot:
         predicted: FloatArray | None = None
         landing = self._landing
         plan = None
-        if landing is not None:
-            if estimate is None:
-                landing.abort(float(x[POS][2]))
-            else:
-                tilt = math.acos(max(-1.0, min(1.0, math.cos(float(x[ATT][0])) * math.cos(float(x[ATT][1])))))
-                age = obs.t - self._last_frame_t
-                relative = float(np.hypot(*(x[VEL][0:2] - estimate.velocity[0:2])))
-                plan = landing.step(obs.t, x[POS], estimate.position, age, obs.gear_contact, tilt, relative)
+        if landing is not None and estimate is not None:  # no estimate: before the first frame, holding
+            tilt = math.acos(max(-1.0, min(1.0, math.cos(float(x[ATT][0])) * math.cos(float(x[ATT][1])))))
+            age = obs.t - self._last_frame_t
+            relative = float(np.hypot(*(x[VEL][0:2] - estimate.velocity[0:2])))
+            plan = landing.step(obs.t, x[POS], estimate.position, age, obs.gear_contact, tilt, relative)
         if estimate is None:
             reference = self._hold
         else:

@@ -7,12 +7,13 @@ offset is given in.
 
 Phases: ``track`` (the tracking offset, until the mission's start), ``approach`` (the offset, until the quad
 has been over the car's centre for ``settle_s``), ``descend`` (the planned height goes down at
-``descent_speed_mps``, then at ``final_speed_mps`` over the last ``slow_from_m``, to just below the height at
-which the feet touch the pad), ``landed`` (a gear switch closed for ``touchdown_steps`` control steps: rotors
-idle) and ``climb`` (an aborted descent: back up to the offset, then approach again). A descent aborts when the
-quad is off the car's centre by more than ``abort_m`` below ``abort_below_m`` above the pad, when no camera
-frame has come for ``frame_timeout_s``, or when the car is not estimated; a landed quad whose switches stay
-open for ``lost_contact_s`` (it bounced or slid off) climbs too.
+``descent_speed_mps``, then at ``final_speed_mps`` over the last ``slow_from_m`` and on below the estimated
+touchdown height until the feet meet the pad), ``landed`` (a gear switch closed for ``touchdown_steps``
+control steps, the quad level: rotors idle) and ``climb`` (an aborted descent: back up to the offset, then
+approach again). A descent aborts when the quad is off the car's centre by more than ``abort_m`` below ``abort_below_m`` above the pad, when no camera
+frame has come for ``frame_timeout_s``, when it touches down tilted, or when it has gone ``probe_m`` below the
+estimated touchdown height without meeting the pad; a landed quad whose switches stay open for
+``lost_contact_s`` (it bounced or slid off) climbs too.
 """
 
 from __future__ import annotations
@@ -40,7 +41,10 @@ class LandingConfig:
         descent_speed_mps, final_speed_mps: the planned sink rate, and the rate over the last ``slow_from_m``
             above touchdown (the touchdown speed).
         slow_from_m: where the final rate begins, above the touchdown height.
-        press_m: the planned height ends this far below touchdown, so that the feet meet the pad moving.
+        probe_m: the planned height goes on down at the final speed this far below the estimated touchdown
+            height (the pad's height comes from the car's estimate, which may be off); reaching it without a
+            touchdown, the quad waits ``probe_wait_s`` there and then aborts.
+        probe_wait_s: see ``probe_m``.
         align_m: the horizontal distance from the car's centre within which a descent starts.
         settle_s: how long the quad must stay aligned before it descends.
         abort_m, abort_below_m: a descent aborts when the quad is this far off the car's centre lower than
@@ -62,7 +66,8 @@ class LandingConfig:
     descent_speed_mps: float = 0.5
     final_speed_mps: float = 0.3
     slow_from_m: float = 0.15
-    press_m: float = 0.04
+    probe_m: float = 0.15
+    probe_wait_s: float = 0.5
     align_m: float = 0.05
     settle_s: float = 0.5
     abort_m: float = 0.12
@@ -109,10 +114,11 @@ class LandingPlanner:
         self._touching = 0
         self._open_since: float | None = None
         self._hold = False
+        self._at_end_since: float | None = None
 
     def _end_height(self) -> float:
         c = self.config
-        return c.touchdown_height_m - c.press_m
+        return c.touchdown_height_m - c.probe_m
 
     def _descent(self, t_ahead: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Heights (and their rates) along the descent from the planned height now, ``t_ahead`` later: down at
@@ -156,18 +162,23 @@ class LandingPlanner:
             self.phase = "approach"
         if self.phase == "approach":
             self._aligned_since = (self._aligned_since if self._aligned_since is not None else t) if aligned else None
-            if self._aligned_since is not None and t - self._aligned_since >= c.settle_s:
+            fresh = frame_age_s <= c.frame_timeout_s  # no descent on an old view of the car
+            if self._aligned_since is not None and t - self._aligned_since >= c.settle_s and fresh:
                 self.phase = "descend"
                 self.attempts += 1
                 self._height = self.track_height
         elif self.phase == "descend":
-            if self._touching >= c.touchdown_steps:
+            at_end = self._height <= self._end_height() + 1e-9 and not self._touching
+            self._at_end_since = (self._at_end_since if self._at_end_since is not None else t) if at_end else None
+            probed = self._at_end_since is not None and t - self._at_end_since >= c.probe_wait_s
+            if self._touching >= c.touchdown_steps and level:
                 self.phase = "landed"
                 self._open_since = None
             elif (
                 (self._touching and not level)  # touched down askew: cutting the rotors would tip it over
                 or frame_age_s > c.frame_timeout_s
                 or (horizontal > c.abort_m and above_pad < c.abort_below_m)
+                or probed  # no pad where the car's estimate put it
             ):
                 self.phase = "climb"
                 self._height = max(self._height, float(own_position[2] - car_position[2]))
@@ -183,12 +194,6 @@ class LandingPlanner:
             self.phase = "approach"
             self._aligned_since = None
         return self._plan()
-
-    def abort(self, own_height_m: float) -> None:
-        """Climb back (the car is not estimated): from the quad's height above the car's origin."""
-        if self.phase in ("descend", "landed"):
-            self.phase = "climb"
-            self._height = max(self._height, own_height_m)
 
     def _plan(self) -> LandingPlan:
         c = self.config

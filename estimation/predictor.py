@@ -76,7 +76,8 @@ class ModelPredictor:
     Between frames every estimate is the same posterior carried forward, so the path is extrapolated from that
     posterior once, over a grid of the horizon's step reaching a few camera periods ahead, and each step reads
     its horizon off the grid (the model's motion composes: carrying the posterior to now and then over the
-    horizon is the same path, exactly at constant speed, to third order in the step with acceleration).
+    horizon is the same path, exactly at constant speed, to third order in the step with acceleration). A fading
+    maneuver (``decay_s``) fades from now, so it is extrapolated from the estimate at every step.
     """
 
     GRID_STEPS = 64  # grid points beyond the horizon made at once (a camera period is 5 control steps)
@@ -94,7 +95,8 @@ class ModelPredictor:
             raise RuntimeError("no estimate observed yet")
         times = np.asarray(times, dtype=float)
         e = self._last
-        if e.x_posterior is not None and times.size and times[0] > 0.0:
+        # the grid holds the maneuver's fade from the frame's time, not from now: only without a fade
+        if e.x_posterior is not None and self._decay is None and times.size and times[0] > 0.0:
             rows = self._from_grid(e.x_posterior, e.t - e.t_posterior, times)
             if rows is not None:
                 pos, vel, yaw = rows
@@ -208,7 +210,8 @@ class PolynomialPredictor:
         # The fit and its evaluation are linear in the positions: for one set of sample times (relative to
         # now) and prediction times, positions and velocities at the horizon are fixed matrices times the
         # window's positions. The estimator delivers at every control step, so the set repeats every step.
-        self._maps: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None  # tau, times, pos, vel
+        # tau, times, the position and velocity maps, span
+        self._maps: tuple[FloatArray, FloatArray, FloatArray, FloatArray, float] | None = None
 
     def observe(self, estimate: CarEstimate) -> None:
         self._fallback.observe(estimate)
@@ -241,8 +244,10 @@ class PolynomialPredictor:
         cached = self._maps
         if (
             cached is not None
+            and times.size
             and cached[0].shape == tau.shape
             and cached[1].shape == times.shape
+            and abs(cached[4] - span) < 1e-12
             and float(np.max(np.abs(cached[0] - tau))) < 1e-12
             and float(np.max(np.abs(cached[1] - times))) < 1e-12
         ):
@@ -252,7 +257,7 @@ class PolynomialPredictor:
         dvander = np.zeros_like(vander)
         dvander[:, 1:] = vander[:, :-1] * np.arange(1, self.order + 1)
         pos_map, vel_map = vander @ fit, dvander @ fit / span
-        self._maps = (tau.copy(), times.copy(), pos_map, vel_map)
+        self._maps = (tau.copy(), times.copy(), pos_map, vel_map, span)
         return pos_map, vel_map
 
     def predict(self, times: FloatArray) -> Prediction:

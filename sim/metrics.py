@@ -88,14 +88,16 @@ class Landing(_Part):
     """How a landing went (runs with ``quad.mission.kind: land``), from the truth: the feet on the pad."""
 
     success: bool = _f(
-        "", "the quad touched down on the pad and stood on it, upright and without a bounce, for at least 2 s"
+        "",
+        "the quad came to stand on the pad, upright, for at least 2 s (touchdowns that bounced off before it, if "
+        "any, do not count against it: the touchdown figures are of the one that held)",
     )
     attempts: int = _f("", "descents the autopilot began (an aborted one climbs back and tries again)")
     touchdown_time_s: float | None = _f("s", "when a foot first touched the pad (null: never)")
     position_error_m: float | None = _f("m", "gear centre to pad centre at touchdown, horizontal")
     vertical_speed_mps: float | None = _f("m/s", "the quad's sink speed relative to the car just before touchdown")
     horizontal_speed_mps: float | None = _f("m/s", "its horizontal speed relative to the car just before touchdown")
-    stayed_s: float | None = _f("s", "time on the pad from touchdown (gaps under 0.1 s are contact chatter)")
+    stayed_s: float | None = _f("s", "time on the pad from that touchdown (gaps under 0.1 s are contact chatter)")
     reason: str | None = _f("", "why it failed: timed out, missed, bounced, slid off, tipped (null on success)")
 
 
@@ -371,8 +373,9 @@ def landing_outcome(trace: Trace) -> Landing:
         stayed = float(t[last] - t[first]) + trace.dt
         if float(np.degrees(np.max(np.abs(rpy[first : last + 1, 0:2])))) > TIPPED_DEG:
             return stayed, "tipped"
-        if left:
-            rel = trace.view("quad_pos")[last + 1 :] - trace.view("car_pos")[last + 1 :]
+        if left:  # where it went in the half second after leaving: off the pad's edge, or up
+            after = slice(last + 1, last + 1 + math.ceil(0.5 / trace.dt))
+            rel = trace.view("quad_pos")[after] - trace.view("car_pos")[after]
             slid = rel.size and float(np.max(np.hypot(rel[:, 0], rel[:, 1]))) > 0.2
             return stayed, "slid off" if slid else "bounced"
         return stayed, None if stayed >= STAY_S else "timed out"

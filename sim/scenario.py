@@ -224,6 +224,16 @@ class Scenario(Section):
     limits: LimitsSection = LimitsSection()
 
     @model_validator(mode="after")
+    def _landing_in_time(self) -> Scenario:
+        mission = self.quad.mission
+        if mission.kind == "land" and mission.start_s >= self.duration_s:
+            raise ValueError(
+                f"quad.mission.start_s ({mission.start_s:g} s) must be before the run ends (duration_s "
+                f"{self.duration_s:g} s)"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _sensing_rate(self) -> Scenario:
         sensing = self.quad.sensing
         if sensing is not None and self.rates_hz.physics % sensing.rate_hz:

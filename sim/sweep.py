@@ -424,7 +424,7 @@ def import_ray(address: str | None) -> Any:
     if address is None:
         os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"  # node IP 127.0.0.1: every server binds loopback
         os.environ["RAY_AUTH_MODE"] = "token"
-        os.environ.setdefault("RAY_AUTH_TOKEN", secrets.token_hex(32))  # nothing written to ~/.ray
+        os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)  # a fresh one per sweep; nothing written to ~/.ray
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     for var in THREAD_VARS:
         os.environ.setdefault(var, "1")
@@ -693,7 +693,7 @@ def heatmap_figure(spec: SweepSpec, ranked: list[CellStats], path: Path, current
                 grid[i, j] = c.stats[0].mean
     fig, ax = plt.subplots(figsize=(1.3 * len(xs) + 2.5, 0.9 * len(ys) + 1.8), constrained_layout=True)
     cmap = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
-    finite = grid[np.isfinite(grid)]
+    finite = grid[np.isfinite(grid)]  # not empty: the caller draws the map only when a cell has a figure
     norm = None  # a log scale when one bad cell would wash out the rest
     if finite.min() > 0 and finite.max() > 3 * finite.min():
         norm = LogNorm(finite.min(), finite.max())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -168,3 +170,63 @@ def test_physics_in_blocks_is_the_physics_step_by_step(suite: str) -> None:
     b, _ = slow.run()
     for name in ("quad_pos", "quad_quat", "thrusts", "car_pos", "own_pos"):
         np.testing.assert_array_equal(a.view(name), b.view(name))
+
+
+def test_the_model_predictors_grid_is_the_estimates_own_extrapolation() -> None:
+    """Read off the posterior's grid, the horizon is the carried estimate's extrapolation (a fading maneuver is
+    extrapolated from the estimate itself)."""
+    from quadtrack.estimation.models import extrapolate
+    from quadtrack.estimation.predictor import ModelPredictor
+
+    posterior = np.array([1.0, 2.0, 0.0, 0.3, 5.0, 0.5, 1.0])  # x y z yaw v, turn rate, acceleration
+    times = np.arange(1, 31) * 0.02
+    for decay in (None, 0.5):
+        predictor = ModelPredictor(decay)
+        for k in range(5):  # the estimate carried k control periods past the frame
+            since = 0.02 * k
+            pos, _, yaw = extrapolate(posterior, np.array([since]), None) if k else (posterior[None, :3], 0, [0.3])
+            carried = posterior.copy()
+            carried[0:3], carried[3] = pos[0], yaw[0]
+            carried[4] = posterior[4] + posterior[6] * since
+            predictor.observe(
+                CarEstimate(
+                    1.0 + since,
+                    carried[:3],
+                    float(carried[3]),
+                    float(carried[4]),
+                    np.zeros(3),
+                    carried,
+                    np.eye(7),
+                    np.zeros(0),
+                    1.0,
+                    posterior,
+                )
+            )
+            pred = predictor.predict(times)
+            direct = extrapolate(carried, times, decay)
+            np.testing.assert_allclose(pred.positions, direct[0], atol=2e-4)
+            np.testing.assert_allclose(pred.yaw, direct[2], atol=1e-9)
+
+
+def test_the_mpc_in_turned_axes_is_the_mpc_linearized_at_the_heading(airframe) -> None:
+    """Relinearizing by turning the axes gives the problem a rebuild of the matrices at that heading gives."""
+    yaw = 0.9
+    turned = LinearMPC(airframe, MPCConfig(), 0.02)
+    rebuilt = LinearMPC(airframe, MPCConfig(), 0.02)
+    rebuilt._turnable = False  # the general path: condense at the heading and refactor OSQP
+    x = np.zeros(STATE_DIM)
+    x[POS] = (0.4, -0.2, 1.1)
+    x[8] = yaw
+    direction = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    P = turned.P
+    ref = Reference(
+        np.array([1.0, 0.5, 1.0]) + np.outer(np.arange(1, P + 1) * 0.02, 2.0 * direction),
+        np.tile(2.0 * direction, (P, 1)),
+        np.full(P, yaw + 0.05),
+        np.full(P, 0.4),
+    )
+    np.testing.assert_allclose(turned.unconstrained(x, ref), rebuilt.unconstrained(x, ref), rtol=1e-9, atol=1e-9)
+    a, b = turned.solve(x, ref, np.array([0.2, -0.1, 0.3])), rebuilt.solve(x, ref, np.array([0.2, -0.1, 0.3]))
+    assert a.solved and b.solved and turned._axes_yaw == 0.0 and rebuilt._axes_yaw == pytest.approx(yaw)
+    np.testing.assert_allclose(a.wrench, b.wrench, atol=2e-3)
+    np.testing.assert_allclose(a.predicted[:, 0:6], b.predicted[:, 0:6], atol=2e-3)

@@ -51,7 +51,7 @@ def test_the_phases_of_a_landing_and_its_descent_profile() -> None:
     for p in descent:
         assert np.all(np.diff(p.heights) <= 1e-12) and np.all(p.floors < p.heights)
         slow = p.heights < TOUCH + CONFIG.slow_from_m - 1e-9
-        assert np.all(p.rates[slow & (p.heights > TOUCH - CONFIG.press_m + 1e-9)] == -CONFIG.final_speed_mps)
+        assert np.all(p.rates[slow & (p.heights > TOUCH - CONFIG.probe_m + 1e-9)] == -CONFIG.final_speed_mps)
     landed = [p for _, p in plans if p.phase == "landed"]
     assert all(p.idle for p in landed) and not any(p.idle for _, p in plans if p.phase != "landed")
 
@@ -180,3 +180,45 @@ def test_a_bad_mission_is_one_line_naming_the_field(tmp_path, capsys) -> None:
     )
     err = capsys.readouterr().err
     assert code == 2 and "quad.mission.kind" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_tilt_on_a_later_contact_step_still_climbs() -> None:
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    _fly(planner, 0.0, 3.5)
+    own = np.array([0.0, 0.0, TOUCH])
+    assert planner.step(3.50, own, np.zeros(3), 0.0, True).phase == "descend"  # first contact, level
+    tilted = math.radians(CONFIG.hold_tilt_deg + 5.0)
+    assert planner.step(3.52, own, np.zeros(3), 0.0, True, tilted).phase == "climb"  # tipping as it settles
+
+
+def test_no_pad_where_the_estimate_puts_it_climbs_after_probing() -> None:
+    """The car's estimated height is off: the quad goes on down past where it expected the pad, then gives up."""
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    plans = _fly(planner, 0.0, 8.0)  # the switches never close
+    phases = [p.phase for _, p in plans]
+    lowest = min(p.heights[0] for _, p in plans)
+    assert lowest == pytest.approx(TOUCH - CONFIG.probe_m)
+    assert "climb" in phases and phases.index("climb") > phases.index("descend")
+
+
+def test_no_descent_starts_on_an_old_view_of_the_car() -> None:
+    planner = LandingPlanner(CONFIG, TRACK, 0.5, DT, P)
+    for t in np.arange(0.0, 4.0, DT):
+        plan = planner.step(float(t), np.array([0.0, 0.0, TRACK]), np.zeros(3), CONFIG.frame_timeout_s + 0.1, False)
+        assert plan.phase in ("track", "approach")
+    assert planner.attempts == 0
+
+
+def test_the_car_body_follows_the_truth() -> None:
+    """Each control period MuJoCo moves the car's body along the truth's chord and ends on the truth's pose."""
+    scenario = load_scenario(SCENARIOS / "landing" / "circle_2.yaml", ["duration_s=1.0", "quad.mission.start_s=0.5"])
+    plant = build(scenario).plant
+    for _ in range(20):
+        start = np.array(plant.car.pose())
+        plant.advance()
+        end = np.array(plant.car.pose())
+        position, yaw = plant.world.car_pose()
+        assert np.allclose(position[0:2], end[0:2], atol=1e-12) and position[2] == end[2]
+        assert math.isclose(yaw, math.remainder(end[3], 2 * math.pi), abs_tol=1e-12)
+        chord = (end - start) / scenario.rates_hz.to_config().control_dt
+        assert np.allclose(plant.world._car_qvel, chord[[0, 1, 3]], atol=1e-12)
