@@ -5,15 +5,15 @@ predicted path, the time since the last camera frame, and the contact switches i
 are of the quad's centre of mass above the car's origin (on the ground under the car), the frame the tracking
 offset is given in.
 
-Phases: ``track`` (the tracking offset, until the mission's start), ``approach`` (the offset, until the quad
-has been over the car's centre for ``settle_s``), ``descend`` (the planned height goes down at
-``descent_speed_mps``, then at ``final_speed_mps`` over the last ``slow_from_m`` and on below the estimated
-touchdown height until the feet meet the pad), ``landed`` (a gear switch closed for ``touchdown_steps``
-control steps, the quad level: rotors idle) and ``climb`` (an aborted descent: back up to the offset, then
-approach again). A descent aborts when the quad is off the car's centre by more than ``abort_m`` below ``abort_below_m`` above the pad, when no camera
-frame has come for ``frame_timeout_s``, when it touches down tilted, or when it has gone ``probe_m`` below the
-estimated touchdown height without meeting the pad; a landed quad whose switches stay open for
-``lost_contact_s`` (it bounced or slid off) climbs too.
+Phases: ``track`` (the tracking offset, until the mission's start), ``approach`` (the offset, until the quad has
+been over the car's centre for ``settle_s``), ``descend`` (the planned height goes down at ``descent_speed_mps``,
+then at ``final_speed_mps`` over the last ``slow_from_m`` and on below the estimated touchdown height until the
+feet meet the pad), ``landed`` (a gear switch closed for ``touchdown_steps`` control steps, the quad level: rotors
+idle) and ``climb`` (an aborted descent: back up to the offset, then approach again). A descent aborts when the
+quad is off the car's centre by more than ``abort_m`` below ``abort_below_m`` above the pad, when no camera frame
+has come for ``frame_timeout_s``, when it touches down tilted, or when it has gone ``probe_m`` below the estimated
+touchdown height without meeting the pad; a landed quad whose switches stay open for ``lost_contact_s`` (it
+bounced or slid off) climbs too.
 """
 
 from __future__ import annotations
