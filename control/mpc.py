@@ -17,8 +17,9 @@ quadratic term. Constraints (eq. 29), one row each:
     speed          |v_i(k)| <= limit + s_speed(k)                   k = 1..P       soft, optional
     slacks         s >= 0
 
-OSQP is set up once with a fixed sparsity; each solve updates q, l, u, and Px/Ax only when the model is
-relinearized about a new heading.
+OSQP is set up once with a fixed sparsity; each solve updates q, l, u from maps made once per linearization.
+A new heading is the same problem in turned axes when nothing in it sees the turn (equal x and y weights, no
+speed box): only the per-step vectors are turned. Otherwise Px/Ax are updated at the new heading.
 """
 
 from __future__ import annotations
