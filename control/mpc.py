@@ -276,6 +276,9 @@ class LinearMPC:
         # what ADMM converges on quickly (a penalty of 1e4 in raw units needs hundreds of iterations).
         self._cost_scale = 1.0 / (self.P * max(config.position_weight)) if config.normalize_cost else 1.0
         self._hover_thrusts = self.allocator.wrench_to_thrusts(self.allocator.hover_wrench)
+        # steady_input as a matrix (4, 3): the extra collective thrust m (-d_z) holds a vertical push
+        self._steady = np.zeros((INPUT_DIM, 3))
+        self._steady[0, 2] = -airframe.mass_kg
         self.not_solved = 0
         self.solves = 0
         self._plan: FloatArray | None = None  # last solved U (4M,), for warm start and fallback
@@ -368,8 +371,7 @@ class LinearMPC:
         lower speed (3 P)), and -z_free (P), to which the floor is added (it may be -inf).
         Returns (q map, bounds' map, bounds' constant, path map).
         """
-        steady = np.zeros((INPUT_DIM, 3))  # u_ss = steady @ d
-        steady[0, 2] = -self.airframe.mass_kg
+        steady = self._steady  # u_ss = steady @ d
         free_d = gamma_d + gamma_tail @ steady  # (n P, 3)
         q_d = (
             q_gain_d
@@ -522,14 +524,10 @@ class LinearMPC:
         self, x_dev: FloatArray, ref: Reference, disturbance: FloatArray | None
     ) -> tuple[FloatArray, Reference, FloatArray | None]:
         """The deviation state, reference and disturbance in the axes the condensed matrices were made in."""
-        angle = self.model.yaw - self._axes_yaw
-        if angle == 0.0:
+        turn = self._turn()
+        if turn is None:
             return x_dev, ref, disturbance
-        c, s = math.cos(angle), math.sin(angle)
-        turn = np.array([[c, -s], [s, c]])  # world x-y -> model x-y is its transpose: row vectors times it
-        x_m = x_dev.copy()
-        x_m[0:2] = x_dev[0:2] @ turn
-        x_m[3:5] = x_dev[3:5] @ turn
+        x_m = self._turned_state(x_dev, turn)
         positions, velocities = ref.positions.copy(), ref.velocities.copy()
         positions[:, 0:2] = ref.positions[:, 0:2] @ turn
         velocities[:, 0:2] = ref.velocities[:, 0:2] @ turn
@@ -539,14 +537,30 @@ class LinearMPC:
             d_m[0:2] = d_m[0:2] @ turn
         return x_m, Reference(positions, velocities, ref.yaw, ref.floor_m), d_m
 
+    def _turn(self) -> FloatArray | None:
+        """World x-y to the model's x-y for row vectors (``v @ turn``); ``None`` when the axes are the same."""
+        angle = self.model.yaw - self._axes_yaw
+        if angle == 0.0:
+            return None
+        c, s = math.cos(angle), math.sin(angle)
+        return np.array([[c, -s], [s, c]])
+
+    @staticmethod
+    def _turned_state(x_dev: FloatArray, turn: FloatArray | None) -> FloatArray:
+        """A deviation state with its horizontal position and velocity turned by ``turn`` (``_turn``)."""
+        if turn is None:
+            return x_dev
+        x_m = x_dev.copy()
+        x_m[0:2] = x_dev[0:2] @ turn
+        x_m[3:5] = x_dev[3:5] @ turn
+        return x_m
+
     def _to_world_axes(self, predicted: FloatArray) -> FloatArray:
         """Predicted states (P, n) from the model's axes back to the world's (in place)."""
-        angle = self.model.yaw - self._axes_yaw
-        if angle != 0.0:
-            c, s = math.cos(angle), math.sin(angle)
-            turn_back = np.array([[c, s], [-s, c]])
-            predicted[:, 0:2] = predicted[:, 0:2] @ turn_back
-            predicted[:, 3:5] = predicted[:, 3:5] @ turn_back
+        turn = self._turn()
+        if turn is not None:  # a rotation's inverse is its transpose
+            predicted[:, 0:2] = predicted[:, 0:2] @ turn.T
+            predicted[:, 3:5] = predicted[:, 3:5] @ turn.T
         return predicted
 
     # -- per step ---------------------------------------------------------------------------------------
@@ -620,9 +634,7 @@ class LinearMPC:
     def steady_input(self, disturbance: FloatArray) -> FloatArray:
         """The wrench deviation that holds the quad against a constant acceleration disturbance: the extra
         collective thrust m (-d_z); a horizontal push is held by a tilt, a state, with no steady torque."""
-        u = np.zeros(INPUT_DIM)
-        u[0] = -self.airframe.mass_kg * float(disturbance[2])
-        return u
+        return np.asarray(self._steady @ np.asarray(disturbance, dtype=float), dtype=float)
 
     def _prepare(
         self, x: FloatArray, reference: Reference, disturbance: FloatArray | None = None
@@ -698,7 +710,7 @@ class LinearMPC:
             kind = "hover"
         x_dev = np.zeros(self.n)
         if _finite(x):
-            x_dev = self._to_model_axes(self.model.deviation(x), Reference.hold(np.zeros(3), 0.0, self.P), None)[0]
+            x_dev = self._turned_state(self.model.deviation(x), self._turn())
         return self._result(x_dev, plan, status, False, iters, t0, kind, None)
 
     def _result(

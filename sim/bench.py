@@ -127,7 +127,7 @@ def run_job(job: Job) -> dict[str, Any]:
     """Worker: one run, its metrics and what the figures need. Never raises: failures become results."""
     from quadtrack import factory
     from quadtrack.loop import NullRecorder, Recorder
-    from quadtrack.metrics import compute, position_nees, tracking_error
+    from quadtrack.metrics import position_nees, scenario_metrics, tracking_error
 
     t0 = time.perf_counter()
     try:
@@ -139,16 +139,7 @@ def run_job(job: Job) -> dict[str, Any]:
 
             recorder = RerunRecorder(Path(job.rrd), f"{job.label}-seed{job.seed}")
         trace, outcome = parts.run(recorder)
-        metrics = compute(
-            trace,
-            outcome,
-            job.label,
-            job.seed,
-            scenario.world_kind,
-            scenario.limits.max_steady_error_m,
-            job.overrides,
-            scenario.quad.mission.kind,
-        ).to_dict()
+        metrics = scenario_metrics(scenario, trace, outcome, job.label, job.seed, job.overrides).to_dict()
     except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
         reason = f"{type(exc).__name__}: {exc}"
         return {"job": job, "metrics": Metrics.failed(job.label, job.seed, reason, time.perf_counter() - t0).to_dict()}

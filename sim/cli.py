@@ -167,7 +167,7 @@ def run_name(label: str, seed: int, overrides: Sequence[str]) -> str:
 def cmd_run(args: argparse.Namespace) -> int:
     from quadtrack.factory import build
     from quadtrack.loop import NullRecorder, finishing, stoppable
-    from quadtrack.metrics import compute, write_json
+    from quadtrack.metrics import scenario_metrics, write_json
     from quadtrack.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.overrides, args.seed)
@@ -198,16 +198,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     with stoppable():
         trace, outcome = parts.run(recorder)
-    metrics = compute(
-        trace,
-        outcome,
-        scenario.label,
-        scenario.seed,
-        scenario.world_kind,
-        scenario.limits.max_steady_error_m,
-        args.overrides,
-        scenario.quad.mission.kind,
-    ).to_dict()
+    metrics = scenario_metrics(scenario, trace, outcome, scenario.label, scenario.seed, args.overrides).to_dict()
     if args.metrics is not None:
         with finishing():
             write_json(args.metrics, metrics)

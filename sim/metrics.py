@@ -18,13 +18,17 @@ import tempfile
 import typing
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from quadtrack.control.landing import PHASES
 from quadtrack.geometry import wrap_angles
 from quadtrack.loop import Outcome, Trace
+
+if TYPE_CHECKING:  # the metrics read a scenario's settings, not its schema
+    from quadtrack.scenario import Scenario
 
 SETTLE_M = 0.10  # the settle band: |e| below it from the settle time to the end
 STEADY_FROM = 0.5  # "steady" is the run from this fraction of its steps on (the second half)
@@ -321,6 +325,22 @@ def compute(
     )
 
 
+def scenario_metrics(
+    scenario: Scenario, trace: Trace, outcome: Outcome, label: str, seed: int, overrides: Sequence[str] = ()
+) -> Metrics:
+    """``compute`` with what the scenario says of its run: its world, its tracking limit and its mission."""
+    return compute(
+        trace,
+        outcome,
+        label,
+        seed,
+        scenario.world_kind,
+        scenario.limits.max_steady_error_m,
+        overrides,
+        scenario.quad.mission.kind,
+    )
+
+
 STAY_S = 2.0  # a landing succeeds when the quad stands on the pad this long after touchdown
 CHATTER_S = 0.1  # feet off the pad for less than this is contact chatter, not a bounce
 TIPPED_DEG = 30.0
@@ -329,8 +349,6 @@ TIPPED_DEG = 30.0
 def landing_outcome(trace: Trace) -> Landing:
     """How a landing went, from the truth the trace kept: when the feet first touched the pad, the relative
     speeds just before, where on the pad, and whether the quad stayed on it upright."""
-    from quadtrack.control.landing import PHASES
-
     t, phase, on = trace.view("t"), trace.view("phase"), trace.view("feet_on_pad") > 0
     descend = PHASES.index("descend")
     attempts = int(np.count_nonzero((phase == descend) & (np.r_[-1, phase[:-1]] != descend)))
