@@ -85,14 +85,12 @@ class Plant:
         return self.camera.stats
 
     def truth(self) -> Truth:
-        car = self.car
+        car, world = self.car, self.world
         wind = self.air.wind.copy() if self.air is not None else np.zeros(3)
-        feet, other = self.world.contacts()
-        quad = self._quad_now()
-        world = self.world
-        above = world.gear_above_pad()
+        feet, other = world.contacts()
+        thrusts, above = world.rotor_thrusts(), world.gear_above_pad()
         return Truth(
-            quad, car.position, car.velocity, car.yaw, car.speed, world.rotor_thrusts(), wind, feet, above, other
+            self._quad_now(), car.position, car.velocity, car.yaw, car.speed, thrusts, wind, feet, above, other
         )
 
     def unstable(self) -> bool:
