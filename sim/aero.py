@@ -38,7 +38,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from quadtrack.geometry import FloatArray, quat_to_matrix
-from quadtrack.section import Finite, NonNegative, Section
+from quadtrack.section import Finite, NonNegative, Positive, Section
 from quadtrack.settings import Setting
 
 FEET_PER_M = 1.0 / 0.3048
@@ -53,6 +53,7 @@ SECOND_ORDER_OUT = np.array([SQRT3, 1.0 - SQRT3])
 GustModel = Literal["dryden", "first_order"]
 Vector = tuple[Finite, Finite, Finite]
 NonNegativeVector = tuple[NonNegative, NonNegative, NonNegative]
+PositiveVector = tuple[Positive, Positive, Positive]
 
 
 class WindChange(Section):
@@ -106,16 +107,44 @@ class DragConfig(Section):
     ] = (0.0, 0.0, 0.0)
 
 
+class Occluder(Section):
+    """A box that hides what is behind it from the rendered down camera (a bridge, a gantry, a tree's crown): a
+    static visual geom of the world, added at load time (``quadtrack.world.add_occluders``). It is drawn only:
+    nothing collides with it, so the car drives through it and a quad whose path crosses it flies through it."""
+
+    centre_m: Annotated[Vector, Setting("m", "the box's centre, world frame")]
+    size_m: Annotated[
+        PositiveVector,
+        Setting("m", "the box's full length (along its own x, `yaw_deg` from world x), width and height"),
+    ]
+    yaw_deg: Annotated[Finite, Setting("deg", "the box's heading: its x axis from world x, about world z")] = 0.0
+
+
 class WorldConfig(Section):
-    """The air the quad flies in (the scenario's ``world`` section); the default is still air and no drag."""
+    """The world the quad flies in (the scenario's ``world`` section): its air, and boxes that hide the car from
+    the rendered camera; the default is still air, no drag and nothing in the way."""
 
     wind: WindConfig = WindConfig()
     drag: DragConfig = DragConfig()
+    occluders: Annotated[
+        tuple[Occluder, ...],
+        Setting(
+            "",
+            "boxes that hide the car from the rendered down camera (`camera.kind: rendered`; the shim sees through "
+            "them), drawn only: nothing collides with them, the quad flies through one in its way",
+        ),
+    ] = ()
 
     @property
     def still(self) -> bool:
+        """Still air and no drag (no ``Air`` is made for the run); the occluders are not air."""
         w, d = self.wind, self.drag
         return not (any(w.mean_mps) or any(w.gust_sd_mps) or w.changes or any(d.linear_nspm) or any(d.quadratic_nspm2))
+
+    @property
+    def unobstructed(self) -> bool:
+        """Nothing hides the car: no occluders (the paper's world has none)."""
+        return not self.occluders
 
 
 def dryden_length_scales(altitude_m: float) -> FloatArray:
