@@ -55,7 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--camera-images",
         action="store_true",
-        help="record the quad's down camera as MuJoCo renders it, at the camera rate (JPEG)",
+        help="record the quad's down camera as MuJoCo renders it, at the camera rate (JPEG); a rendered camera "
+        "(camera.kind: rendered) records its own pictures, with the marker found and the predicted car, anyway",
     )
 
     view = sub.add_parser(
@@ -271,8 +272,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if rrd is not None:
         from quadtrack.recording import RerunRecorder
 
-        images = None
-        if args.camera_images:
+        # a rendered camera's pictures (and the marker found in them) are recorded as they are: no second render
+        images = getattr(parts.plant.camera, "last_picture", None)
+        if images is None and args.camera_images:
             from quadtrack.render import DownCamera
 
             images = DownCamera(parts.plant.world)

@@ -12,6 +12,12 @@ centimetres over the whole run and over its steady half; estimation and predicti
 against what the rotors delivered, the estimator's mode probabilities and gate decisions, the solver, and the
 disturbance estimate against the wind.
 
+With the down camera's pictures (``image_source``), a 2D view of them takes the larger part of the 3D view's column. A
+rendered camera's picture (``quadtrack.vision.CameraPicture``) is logged once, at its capture time, its pinhole the
+camera's own (``K``), with what it shows drawn over it: the marker found (its outline, corners and id, and the axes
+of the pose solved from them, ``side_m / 2`` long, projected with ``K``), and the car's path the autopilot predicted
+at the last step (its first point and the path over the horizon), projected with the camera's true pose.
+
 A landing run's tracking error is plotted while it tracks, as its metrics' ``tracking`` section counts it: up to
 the landing's start (an event says so), with its steady half the second half of that part (the blueprint is
 sent again once the landing began). From then on the quad's target is the pad: the "Landing" tab plots its feet's
@@ -47,6 +53,12 @@ EYE_DISTANCE_M = 4.5  # the 3D view starts this far from the quad: quad, car and
 EYE_DIRECTION = np.array([-1.0, -0.8, 0.9]) / math.sqrt(1.0 + 0.64 + 0.81)  # behind, to the right, above
 CM = 100.0
 ERROR_PLOT_CM = 40.0  # y range of the estimation/prediction plot (scroll to see more)
+DOWN_CAMERA_FOVY_DEG = 90.0  # the MJCF's quad_down: the pinhole of a picture that brings no intrinsics
+MUJOCO_TO_CV = np.array([1.0, -1.0, -1.0])  # MuJoCo's camera frame (x right, y up, back) to cv2's (right, down, on)
+AXIS_COLORS = np.array([[255, 50, 50], [50, 220, 50], [60, 120, 255]], dtype=np.uint8)  # the marker's x, y, z
+PREDICTED_COLOR = [255, 160, 0]  # the car's predicted path, as in the 3D view
+DRAW_PREDICTED, DRAW_AXES = 25.0, 40.0  # over the picture: the predicted car under the marker's axes
+CAMERA_VIEW = "Down camera: the marker found (outline, its axes x y z: red green blue), the predicted car (orange)"
 GATE = {"initialized": 1.0, "accepted": 1.0, "reaccepted": 0.5, "rejected": 0.0, "too_late": 0.0}
 ENTITY_PATHS = (
     "world/quad",
@@ -110,8 +122,8 @@ def blueprint(
         overrides={"world/trail/quad": trail, "world/trail/car": trail},
     )
     left: list[Any] = [world]
-    if camera_images:
-        left.append(rrb.Spatial2DView(name="Down camera", origin="/world/quad/camera"))
+    if camera_images:  # the picture, and what a rendered camera found in it (CAMERA_VIEW)
+        left.append(rrb.Spatial2DView(name=CAMERA_VIEW, origin="/world/quad/camera"))
     steady = rrb.VisibleTimeRange(
         "sim_time",
         start=rrb.TimeRangeBoundary.absolute(seconds=steady_s[0] if steady_s else duration_s * 0.5),
@@ -178,7 +190,7 @@ def blueprint(
         row_shares=[2, 2, 3],
     )
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(*left, row_shares=[3, 2][: len(left)]), plots, column_shares=[3, 2]),
+        rrb.Horizontal(rrb.Vertical(*left, row_shares=[2, 3][: len(left)]), plots, column_shares=[3, 2]),
         rrb.TimePanel(state="collapsed"),
         collapse_panels=True,
     )
@@ -200,6 +212,9 @@ class RerunRecorder:
         self._duration_s = 0.0
         self._landing_began = False  # the blueprint has been sent again with the landing run's steady half
         self._grasp = False  # a payload is on the car: the grasp tab is in the blueprint
+        self._trace: Trace | None = None  # the run's trace: the predicted car drawn over a picture
+        self._picture_t: float | None = None  # the capture time of the last picture logged
+        self._pinhole = False  # the camera's pinhole is logged (from the first picture's size)
 
     @property
     def wants_images(self) -> bool:
@@ -212,32 +227,68 @@ class RerunRecorder:
         rec = rr.RecordingStream(APP_ID, recording_id=self.name)
         rec.save(self.partial, default_blueprint=blueprint(duration_s, self.wants_images, trace.landing))
         rec.send_recording_name(self.name)
-        self._rec, self._scene, self._duration_s = rec, scene, duration_s
+        self._rec, self._scene, self._duration_s, self._trace = rec, scene, duration_s, trace
         self._landing_began = False
+        self._picture_t, self._pinhole = None, False
         _static(rec, scene, trace, self.wants_images)
         rec.flush()
         self.partial.chmod(umask_mode())
 
     def image(self, t: float) -> None:
-        """Log the down camera's view now, JPEG-compressed (called at camera frames when images are wanted)."""
+        """Log the down camera's view now, JPEG-compressed (called at camera frames when images are wanted). A
+        rendered camera's picture (``quadtrack.vision.CameraPicture``) is logged once, at its capture time, with
+        what was found in it: the marker's outline, corners and id, its pose's axes, and the car's position the
+        autopilot predicted at the last step (its path over the horizon) drawn with the camera's pose."""
         rec = self._rec
         if self.image_source is None or rec is None:
             return
         picture = self.image_source()
-        if picture is not None:
-            rec.set_time("sim_time", duration=t)
-            # a rendered camera's frame (quadtrack.vision.CameraPicture) carries the marker it found (or None)
-            found = getattr(picture, "image", None) is not None
-            image = picture.image if found else picture
-            rec.log("world/quad/camera", rr.Image(image).compress(jpeg_quality=75))
-            if found and picture.corners is None:
-                rec.log("world/quad/camera/marker", rr.Clear(recursive=True))
-            elif found:
-                corners = np.asarray(picture.corners)
-                label = f"id {picture.marker_id}"
-                outline = rr.LineStrips2D([np.vstack([corners, corners[:1]])], colors=[[255, 60, 60]], labels=[label])
-                rec.log("world/quad/camera/marker/outline", outline)
-                rec.log("world/quad/camera/marker/corners", rr.Points2D(corners, radii=3.0, colors=[[255, 220, 0]]))
+        if picture is None:
+            return
+        found = getattr(picture, "image", None) is not None  # a CameraPicture, else a plain RGB image
+        if found:
+            if self._picture_t is not None and picture.t == self._picture_t:
+                return  # no new picture since the last frame
+            self._picture_t = float(picture.t)
+        image = np.asarray(picture.image if found else picture)
+        if not self._pinhole:  # the picture's own intrinsics and size (static: for the whole run)
+            self._pinhole = True
+            rec.log("world/quad/camera", _pinhole(image.shape, getattr(picture, "K", None)), static=True)
+        rec.set_time("sim_time", duration=float(picture.t) if found else t)
+        rec.log("world/quad/camera", rr.Image(image).compress(jpeg_quality=75))
+        if not found:
+            return
+        if picture.corners is None:
+            rec.log("world/quad/camera/marker", rr.Clear(recursive=True))
+        else:
+            corners = np.asarray(picture.corners)
+            label = f"id {picture.marker_id}"
+            outline = rr.LineStrips2D([np.vstack([corners, corners[:1]])], colors=[[255, 60, 60]], labels=[label])
+            rec.log("world/quad/camera/marker/outline", outline)
+            rec.log("world/quad/camera/marker/corners", rr.Points2D(corners, radii=3.0, colors=[[255, 220, 0]]))
+        axes = pose_axes(picture)
+        if axes is None:
+            rec.log("world/quad/camera/pose_axes", rr.Clear(recursive=False))
+        else:
+            strips = rr.LineStrips2D(axes, colors=AXIS_COLORS, radii=2.5, draw_order=DRAW_AXES)
+            rec.log("world/quad/camera/pose_axes", strips)
+        path = self._predicted_car()
+        uv = None if path is None else project_world(picture, path)
+        if uv is None or not len(uv):
+            rec.log("world/quad/camera/predicted_car", rr.Clear(recursive=True))
+        else:
+            first = rr.Points2D(uv[:1], radii=9.0, colors=[PREDICTED_COLOR], draw_order=DRAW_PREDICTED)
+            rec.log("world/quad/camera/predicted_car", first)
+            path_strip = rr.LineStrips2D([uv], colors=[PREDICTED_COLOR], radii=1.5, draw_order=DRAW_PREDICTED)
+            rec.log("world/quad/camera/predicted_car/path", path_strip)
+
+    def _predicted_car(self) -> np.ndarray | None:
+        """The car's path (P, 3) the autopilot predicted at the last step logged, or None (none yet, or none made)."""
+        trace = self._trace
+        if trace is None or not trace.steps:
+            return None
+        path = trace.block("pred_car", trace.steps - 1, trace.steps)[0]
+        return path if bool(np.isfinite(path).all()) else None
 
     def write(self, trace: Trace, start: int, stop: int) -> None:
         rec, scene = self._rec, self._scene
@@ -343,18 +394,10 @@ def _static(rec: rr.RecordingStream, scene: SceneDescription, trace: Trace, imag
     rec.log("world/prediction/car", rr.LineStrips3D.from_fields(colors=[[255, 160, 0]], radii=[0.012]), static=True)
     rec.log("world/plan/quad", rr.LineStrips3D.from_fields(colors=[[90, 160, 255]], radii=[0.012]), static=True)
     rec.log("world/estimate", rr.Points3D.from_fields(colors=[[255, 80, 200]], radii=[0.03]), static=True)
-    if images:
+    if images:  # the camera's mount; its pinhole comes with the first picture (its size, its intrinsics)
         rotation = scene.camera_rotation_body
         rec.log(
-            "world/quad/camera",
-            rr.Transform3D(translation=scene.camera_position_body_m, mat3x3=rotation),
-            rr.Pinhole(
-                fov_y=math.radians(90.0),
-                aspect_ratio=4 / 3,
-                camera_xyz=rr.ViewCoordinates.RUB,
-                image_plane_distance=0.3,
-            ),
-            static=True,
+            "world/quad/camera", rr.Transform3D(translation=scene.camera_position_body_m, mat3x3=rotation), static=True
         )
     series = {
         "plots/tracking_error/norm": rr.SeriesLines(names="|e|", colors=[255, 255, 255], widths=2),
@@ -394,6 +437,53 @@ def _static(rec: rr.RecordingStream, scene: SceneDescription, trace: Trace, imag
         series["plots/estimator/modes"] = rr.SeriesLines(names=[f"P({m})" for m in trace.mode_names])
     for path, style in series.items():
         rec.log(path, style, static=True)
+
+
+def _pinhole(shape: tuple[int, ...], K: np.ndarray | None) -> rr.Pinhole:
+    """The down camera's pinhole for pictures of ``shape`` (H, W, ...): a rendered camera's own ``K``, else a
+    90 degree vertical field of view (the MJCF's). Its axes are MuJoCo's camera frame's (x right, y up, back)."""
+    height, width = int(shape[0]), int(shape[1])
+    if K is None:
+        f = 0.5 * height / math.tan(math.radians(DOWN_CAMERA_FOVY_DEG) / 2.0)
+        K = np.array([[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
+    return rr.Pinhole(
+        image_from_camera=np.asarray(K, dtype=float),
+        resolution=[width, height],
+        camera_xyz=rr.ViewCoordinates.RUB,
+        image_plane_distance=0.3,
+    )
+
+
+def project(K: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Pixels (N, 2) of points (N, 3) in cv2's camera frame (x right, y down, along +z; all in front)."""
+    p = np.asarray(points, dtype=float) @ np.asarray(K, dtype=float).T
+    return p[:, :2] / p[:, 2:3]
+
+
+def pose_axes(picture: Any) -> np.ndarray | None:
+    """The marker's pose drawn in its picture: three strips (3, 2, 2) px from its centre to the tips of its x, y
+    and z axes (``side_m / 2`` long), or None (no pose, or a tip behind the camera)."""
+    rotation, translation, K = picture.rotation, picture.translation, picture.K
+    if rotation is None or translation is None or K is None:
+        return None
+    length = 0.5 * float(picture.side_m)
+    points = np.asarray(translation, dtype=float) + np.vstack([np.zeros(3), length * np.asarray(rotation).T])
+    if not bool(np.all(points[:, 2] > 0.0)):
+        return None
+    uv = project(K, points)
+    return np.stack([np.repeat(uv[:1], 3, axis=0), uv[1:]], axis=1)
+
+
+def project_world(picture: Any, points: np.ndarray) -> np.ndarray | None:
+    """Pixels (M, 2) of world points (N, 3) in a picture, from the camera's pose when it was taken (those in
+    front of the camera, in order), or None (the picture carries no pose or intrinsics)."""
+    position, rotation, K = picture.camera_position, picture.camera_rotation, picture.K
+    if position is None or rotation is None or K is None:
+        return None
+    # world -> MuJoCo's camera frame: R^T (p - c), as rows; then cv2's frame: y and z flipped
+    camera = (np.asarray(points, dtype=float) - np.asarray(position, dtype=float)) @ np.asarray(rotation, dtype=float)
+    camera *= MUJOCO_TO_CV
+    return project(K, camera[camera[:, 2] > 0.0])
 
 
 def _rows(rec: rr.RecordingStream, trace: Trace, scene: SceneDescription, start: int, stop: int) -> None:
