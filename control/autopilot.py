@@ -42,6 +42,7 @@ from quadtrack.contracts import (
     Lap,
     Observation,
     Phase,
+    Prediction,
     Predictor,
     Reference,
     StateMeasurement,
@@ -79,7 +80,15 @@ class AutopilotConfig:
             ``[x y z yaw]``, its own state estimate's white position and attitude noise): each such frame goes to
             the estimator with its own covariance, the attitude error acting over that frame's range. With no
             own-state noise (0, 0) the frames go without one (the estimator's configured noise); world frames
-            always do.
+            always do. A frame that carries its own covariance (the camera's noise model) goes with it instead of
+            ``camera_noise``, turned into the world's axes.
+        view_hold_s: the reference asks the controller to keep the car's predicted position in view
+            (``Reference.look_at``) while the newest frame is at most this old; once the car has left the picture
+            the quad chases it without that (a view held on a prediction that has left the picture pulls the
+            camera towards it by tilting away from the chase).
+        lost_after_s, search_climb_m, search_rate_mps: the recovery of a lost car: after ``lost_after_s`` without
+            a frame the reference climbs by up to ``search_climb_m`` at ``search_rate_mps`` (a wider view) and
+            follows the car's prediction; from the next frame on it comes back down at the same rate.
     """
 
     offset_m: Annotated[
@@ -104,6 +113,24 @@ class AutopilotConfig:
     camera_noise: float = 1.0e-4
     own_position_sd_m: float = 0.0
     own_attitude_sd_rad: float = 0.0
+    view_hold_s: Annotated[
+        float,
+        Setting(
+            "s", "the controller is asked to keep the car in view while its newest frame is at most this old", gt=0
+        ),
+    ] = 0.35
+    lost_after_s: Annotated[
+        float,
+        Setting("s", "no camera frame for this long: the car is lost, and the quad climbs to find it", gt=0),
+    ] = 1.0
+    search_climb_m: Annotated[
+        float,
+        Setting("m", "how far above its tracking height the quad climbs while the car is lost (0: it does not)", ge=0),
+    ] = 1.0
+    search_rate_mps: Annotated[
+        float,
+        Setting("m/s", "how fast it climbs while the car is lost, and comes back down once a frame is in", gt=0),
+    ] = 0.5
 
     @property
     def floor_above_car_m(self) -> float:
@@ -154,6 +181,9 @@ class Autopilot:
             else GraspPlanner(config.grasp, config.offset_m[2], config.floor_above_car_m, control_dt, self._steps)
         )
         self._last_frame_t = -np.inf
+        self._control_dt = control_dt
+        self._search_m = 0.0  # how far above its tracking height the quad looks for a lost car now
+        self._lost = False
 
     @property
     def horizon_times(self) -> FloatArray:
@@ -202,24 +232,51 @@ class Autopilot:
         dtheta x l, l the lever from the quad to the car: l's range times the attitude error, across the line
         of sight (att^2 (|l|^2 I - l l^T)); its position error and the camera's noise add to every axis, the
         yaw error to the heading."""
+        own = frame.covariance
         if frame.frame == "world":
-            return frame.z, None
+            return frame.z, None if own is None else np.array(own, dtype=float)
         x = min(self._states, key=lambda s: abs(s[0] - frame.t_capture))[1]
         body = quat_to_matrix(rpy_to_quat(*x[ATT]))
         camera_position = x[POS] + body @ self._camera_position
+        to_world = body @ self._camera_rotation
         z = np.empty(4)
-        z[0:3] = camera_position + body @ self._camera_rotation @ frame.z[0:3]
+        z[0:3] = camera_position + to_world @ frame.z[0:3]
         z[3] = wrap_angle(float(x[YAW]) + float(frame.z[3]))
         c = self.config
-        if c.own_position_sd_m == 0.0 and c.own_attitude_sd_rad == 0.0:
-            return z, None
+        if own is None:
+            if c.own_position_sd_m == 0.0 and c.own_attitude_sd_rad == 0.0:
+                return z, None
+            r = np.eye(4) * c.camera_noise
+        else:  # the camera's own, in the world's axes
+            r = np.array(own, dtype=float)
+            r[0:3, 0:3] = to_world @ r[0:3, 0:3] @ to_world.T
+            r[0:3, 3] = to_world @ r[0:3, 3]
+            r[3, 0:3] = r[0:3, 3]
         lever = z[0:3] - x[POS]
         att2 = c.own_attitude_sd_rad**2
         across = float(lever @ lever) * np.eye(3) - np.outer(lever, lever)  # [l]x [l]x^T
-        r = np.eye(4) * c.camera_noise
         r[0:3, 0:3] += np.eye(3) * c.own_position_sd_m**2 + att2 * across
         r[3, 3] += att2
         return z, r
+
+    @property
+    def searching(self) -> bool:
+        """Whether the car is lost now: the quad has had no frame for ``lost_after_s`` (before the first: holding)."""
+        return self._lost
+
+    def _look_at(self, t: float, prediction: Prediction) -> FloatArray | None:
+        """The car's predicted positions, for the controller to keep in view, while the car is in view."""
+        return prediction.positions if t - self._last_frame_t <= self.config.view_hold_s + 1e-9 else None
+
+    def _search(self, t: float) -> float:
+        """How far above its tracking height the quad flies now: climbing by ``search_rate_mps`` while the car is
+        lost, up to ``search_climb_m``; coming back down at that rate once a frame is in."""
+        c = self.config
+        self._lost = t - self._last_frame_t > c.lost_after_s + 1e-9
+        goal = c.search_climb_m if self._lost else 0.0
+        step = c.search_rate_mps * self._control_dt
+        self._search_m = min(goal, self._search_m + step) if goal > self._search_m else max(goal, self._search_m - step)
+        return self._search_m
 
     def step(self, obs: Observation, lap: Lap = no_lap) -> tuple[Command, StepLog]:
         """The command for this control period and the log of the step. ``lap`` times the stages
@@ -264,8 +321,10 @@ class Autopilot:
             yaw = pred.yaw if self.config.yaw == "follow" else np.full(self._steps, self._hold_yaw)
             car_z = pred.positions[:, 2]
             if plan is None:
+                positions = pred.positions + self._offset
+                positions[:, 2] += self._search(obs.t)
                 reference = Reference(
-                    pred.positions + self._offset, pred.velocities, yaw, car_z + self.config.floor_above_car_m
+                    positions, pred.velocities, yaw, car_z + self.config.floor_above_car_m, self._look_at(obs.t, pred)
                 )
             else:  # the mission's heights above the car, over the car's centre once the mission has begun
                 positions = pred.positions + self._offset
@@ -275,7 +334,7 @@ class Autopilot:
                 positions[:, 2] = car_z + plan.heights
                 velocities = pred.velocities.copy()
                 velocities[:, 2] += plan.rates
-                reference = Reference(positions, velocities, yaw, car_z + plan.floors)
+                reference = Reference(positions, velocities, yaw, car_z + plan.floors, self._look_at(obs.t, pred))
         lap("prediction")
         disturbance = self.disturbance
         if isinstance(plan, LandingPlan) and plan.idle:  # standing on the pad: the rotors at their least thrust

@@ -38,6 +38,7 @@ Otherwise Px/Ax are updated at the new heading.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -88,6 +89,89 @@ OUTPUTS = np.r_[POS.start : POS.stop, VEL.start : VEL.stop, YAW]  # tracked comp
 NOUT = OUTPUTS.size
 
 
+VIEW_PENALTY = 0.0  # the view family's exact penalty per metre of slack (the others': 1 per unit) ...
+VIEW_QUADRATIC = 1.0  # ... and its quadratic one (the others': MPCConfig.slack_quadratic)
+VIEW_RELEASE_M = 0.1  # a car this far outside the picture now is chased, not held in view (ViewGeometry.release_m)
+
+
+@dataclass(frozen=True)
+class ViewGeometry:
+    """What keeping the car in the down camera's picture takes: the picture's faces and the car's fiducial.
+
+    The camera looks along the body's -z from ``camera_z_m`` (the body frame; negative: below the centre); each
+    face of its picture is a unit normal n (2,) in the body's x-y and the tangent of its half-angle, and the
+    fiducial's centre (``marker_height_m`` above the car's origin) is in the picture, whole, while
+    ``n . b <= tan * h - margin_m`` for every face: b the fiducial's centre in the body frame (x-y), h the
+    camera's height above it, ``margin_m`` the fiducial's half diagonal and a quiet zone.
+
+    Linearized (small tilt, ``LinearMPC``'s hover model), with R = Rz(yaw) R_tilt: b = Rz(yaw)^T (c - p) +
+    ``height_m`` (pitch, -roll), c the car, p the quad: a nose-down pitch swings the camera backwards and the car
+    forwards in the picture by the tilt times the height (``height_m``: the camera's nominal height above the
+    fiducial, at the tracking offset); h = p_z + ``camera_z_m`` - c_z - ``marker_height_m`` widens the view.
+
+    A face's "tangent" is its half-angle in radians: the picture's edge is an angle from the optical axis, to which
+    the tilt adds its own (atan(b / h) + tilt <= half-angle, the tilt's part exact), and atan(b / h) <= b / h
+    makes the fiducial's part conservative. With the tangent itself the family let the car out of the picture at
+    26 degrees of pitch while it read 6 cm inside: the camera's depth to the car shrinks with the tilt (h cos(tilt)
+    - b sin(tilt)), which the linear rows do not see.
+
+    The family holds a car in the picture; it does not bring one back: with the car more than ``release_m``
+    outside the picture at the current state the solve drops it (the reference's ``look_at``), since the
+    fastest way to swing the camera to a car ahead is to tilt back, away from it, and over a horizon of 0.3 s
+    the MPC would rather do that than chase (measured: the paper's start, the car out of the picture, flipped the
+    quad)."""
+
+    faces: tuple[tuple[float, float, float], ...]  # (n_x, n_y, half-angle in rad) per face, body frame
+    margin_m: float
+    camera_z_m: float
+    marker_height_m: float
+    height_m: float
+    release_m: float = VIEW_RELEASE_M
+
+    @classmethod
+    def of_camera(
+        cls,
+        fov_deg: tuple[float, float],
+        camera_rotation_body: FloatArray,
+        camera_z_m: float,
+        marker_height_m: float,
+        marker_side_m: float,
+        height_m: float,
+    ) -> ViewGeometry:
+        """The picture of a camera with full horizontal and vertical fields of view ``fov_deg`` (its x and y) and
+        mount ``camera_rotation_body`` (camera to body), which must look along the body's -z."""
+        rot = np.asarray(camera_rotation_body, dtype=float)
+        if not np.allclose(rot[:, 2], (0.0, 0.0, 1.0), atol=1e-6):
+            raise ValueError("the view constraint needs a camera looking straight down the body's -z")
+        faces = []
+        for axis, fov in ((0, fov_deg[0]), (1, fov_deg[1])):
+            tan = math.radians(fov) / 2.0  # the half-angle itself, not its tangent: see the class's docstring
+            for sign in (1.0, -1.0):
+                n = sign * rot[0:2, axis]
+                n = n / np.linalg.norm(n)
+                faces.append((float(n[0]), float(n[1]), tan))
+        margin = marker_side_m / math.sqrt(2.0) + 0.03  # the fiducial's half diagonal and a 3 cm quiet zone
+        return cls(tuple(faces), margin, camera_z_m, marker_height_m, height_m)
+
+    def outside(self, x: FloatArray, yaw: float, point: FloatArray) -> float:
+        """How far (m, the largest face's) ``point`` is outside the picture of a quad in state ``x`` (heading
+        ``yaw``), linearized as the rows are; negative: inside."""
+        weights, constants = self.rows(yaw)
+        state = np.array([x[X], x[Y], x[Z], x[ROLL], x[PITCH]])
+        return float(np.max(weights @ state - weights[:, 0:3] @ point - constants))
+
+    def rows(self, yaw: float) -> tuple[FloatArray, FloatArray]:
+        """Each face's weights on ``(x, y, z, roll, pitch)`` at heading ``yaw`` (faces, 5) and the constant of its
+        limit (faces,): weights . state <= weights[0:3] . car + constant."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        weights, constants = [], []
+        for nx, ny, tan in self.faces:
+            wx, wy = c * nx - s * ny, s * nx + c * ny  # the face's normal in the world's x-y
+            weights.append((-wx, -wy, -tan, -self.height_m * ny, self.height_m * nx))
+            constants.append(tan * (self.camera_z_m - self.marker_height_m) - self.margin_m)
+        return np.array(weights), np.array(constants)
+
+
 @dataclass(frozen=True)
 class MPCConfig:
     """Horizons, weights and limits of the MPC. The settings a scenario gives (its ``mpc`` section) state their
@@ -95,11 +179,14 @@ class MPCConfig:
     and on the inputs' deviations from hover, and the bounds on tilt, altitude and speed are soft.
 
     Attributes:
+        keep_in_view: whether the scenario asks for the view family (``view``; the builder resolves ``None``).
         slack_penalty: linear (exact-penalty) cost per unit of slack, per family [tilt, floor, ceiling,
-            speed], in units of the normalized cost. With ``slack_quadratic`` it holds the limits to within
+            speed, view], in units of the normalized cost. With ``slack_quadratic`` it holds the limits to within
             0.5 deg of tilt and 1 cm of altitude on the aggressive tests (tests/test_control.py); larger
             values make ADMM converge far more slowly.
         slack_quadratic: the quadratic term on the slacks (strict convexity, and it stiffens the limits).
+        view_slack_quadratic: the view family's own (a limit the quad often cannot meet at once: a quadratic cost
+            of leaving the picture, not an exact penalty, so that a small excursion asks for a small correction).
         relinearize_deg: relinearize about the current heading when it drifts this far from the model's.
         max_position_error_m: a reference farther than this from the quad is moved towards it (all its steps
             alike) to this distance: the quad then flies at its limits towards the target and falls behind
@@ -109,6 +196,8 @@ class MPCConfig:
         normalize_cost: divide the cost by P * max(position_weight) so that the duals are O(1).
         solver: the QP solver (``quadtrack.control.qp.SOLVERS``), with its settings ``osqp``, ``daqp`` or
             ``proxqp``; the warm start (``OSQPSettings.shift_warm_start``, ``shift_duals``) is the same for each.
+        view: the camera's picture and the car's fiducial, for the soft family that keeps the car in view
+            (``ViewGeometry``); ``None``: the family is off.
     """
 
     horizon: Annotated[int, Setting("steps", "prediction horizon P", ge=2, le=200)] = 30
@@ -135,8 +224,18 @@ class MPCConfig:
         float | None,
         Setting("m/s", "optional soft bound on each velocity component", gt=0),
     ] = None
-    slack_penalty: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    keep_in_view: Annotated[
+        bool | None,
+        Setting(
+            "",
+            "keep the car in the down camera's picture over the horizon (a soft constraint on the predicted car "
+            "relative to the quad, for the predicted tilt); none: on for a rendered camera",
+        ),
+    ] = None
+    slack_penalty: tuple[float, float, float, float, float] = (1.0, 1.0, 1.0, 1.0, VIEW_PENALTY)
+    view: ViewGeometry | None = None
     slack_quadratic: float = 10.0
+    view_slack_quadratic: float = VIEW_QUADRATIC
     relinearize_deg: float = 3.0
     max_position_error_m: float | None = 3.0
     normalize_cost: bool = True
@@ -177,16 +276,27 @@ class SoftFamily:
     roll and a pitch each at the limit tilt the quad by far more (65 deg at a 50 deg limit, where four rotors at
     full thrust no longer hold it up). They cost half as many ADMM iterations again over
     ``benchmarks/mpc_solve.py``'s transient; on every third step only, a fifth, but then the steps between are
-    free and some solves need 5000 iterations (hard-poor-camera, hard-accel-14)."""
+    free and some solves need 5000 iterations (hard-poor-camera, hard-accel-14).
+
+    ``rows`` instead states the family's rows itself, relative to a point of the reference: ``rows(config, yaw)``
+    gives the weights (R, len(states)) of R rows (each at every step) at the model's heading ``yaw`` and their
+    constants (R,), or ``None`` (off); the first three states are x, y, z and the ``upper`` limit names a (P, 3)
+    field of ``Reference``: each row keeps ``weights . state <= weights[0:3] . point(k) + constant`` (``None``
+    point: no bound). Such a family turns with the axes (the point is turned with them) and its rows are made
+    again at each new heading the matrices are."""
 
     name: str
     states: tuple[int, ...]
     upper: Callable[[MPCConfig], float | None] | str | None = None
     lower: Callable[[MPCConfig], float | None] | str | None = None
     combinations: tuple[tuple[float, ...], ...] = ()
+    rows: Callable[[MPCConfig, float], tuple[FloatArray, FloatArray] | None] | None = None
+    quadratic: Callable[[MPCConfig], float] | None = None  # its slacks' quadratic term (None: slack_quadratic)
 
     def limits(self, config: MPCConfig) -> list[tuple[bool, float | str]] | None:
         """(upper?, limit) of each bounded side, upper first, for ``config``; ``None`` if the family is off."""
+        if self.rows is not None and self.rows(config, 0.0) is None:
+            return None
         sides: list[tuple[bool, float | str]] = []
         for upper, limit in ((True, self.upper), (False, self.lower)):
             if limit is None:
@@ -202,6 +312,10 @@ def _minus(value: float | None) -> float | None:
     return None if value is None else -value
 
 
+def _view_rows(config: MPCConfig, yaw: float) -> tuple[FloatArray, FloatArray] | None:
+    return None if config.view is None else config.view.rows(yaw)
+
+
 SOFT_FAMILIES = (
     SoftFamily(
         "tilt",
@@ -213,6 +327,9 @@ SOFT_FAMILIES = (
     SoftFamily("floor", (Z,), lower="floor_m"),
     SoftFamily("ceiling", (Z,), upper=lambda c: c.ceiling_m),
     SoftFamily("speed", (VX, VY, VZ), upper=lambda c: c.speed_limit_mps, lower=lambda c: _minus(c.speed_limit_mps)),
+    SoftFamily(
+        "view", (X, Y, Z, ROLL, PITCH), upper="look_at", rows=_view_rows, quadratic=lambda c: c.view_slack_quadratic
+    ),
 )
 
 _TURNED = frozenset((X, Y, VX, VY))  # the states a turn of the world's x-y axes changes
@@ -234,10 +351,40 @@ class _Bound:
     scale: np.ndarray
     steps: np.ndarray  # the step index k - 1 of each row (0..P-1)
     moving: slice
+    family: SoftFamily | None = None  # a family stating its own rows (SoftFamily.rows): made again per heading
+    faces: np.ndarray | None = None  # then each row's row of the family (0..R-1)
+    relative: np.ndarray | None = None  # ... its weights (rows, 3) on the reference's point
+    constant: np.ndarray | None = None  # ... and its limit's constant (rows,)
 
     @property
     def size(self) -> int:
         return int(self.select.shape[0])
+
+    def at_heading(self, config: MPCConfig, yaw: float, n: int) -> _Bound:
+        """This bound at the model's heading ``yaw`` (itself unless its family states its own rows)."""
+        if self.family is None or self.family.rows is None or self.faces is None:
+            return self
+        made = self.family.rows(config, yaw)
+        assert made is not None
+        weights, constants = made
+        select = np.zeros_like(self.select)
+        for idx, w in zip(self.family.states, weights.T, strict=True):
+            select[np.arange(self.size), self.steps * n + idx] = w[self.faces]
+        return dataclasses.replace(
+            self, select=select, relative=weights[self.faces, 0:3], constant=constants[self.faces]
+        )
+
+    def reference_limit(self, ref: Reference) -> FloatArray:
+        """The limit (rows,) of a bound whose limit is a ``Reference`` field, for ``ref``."""
+        assert isinstance(self.limit, str)
+        value = getattr(ref, self.limit)
+        if self.relative is None:
+            return np.asarray(value, dtype=float)
+        if value is None:
+            return np.full(self.size, np.inf)
+        assert self.constant is not None
+        point = np.asarray(value, dtype=float)[self.steps]
+        return np.asarray(np.einsum("ri,ri->r", point, self.relative) + self.constant)
 
     @functools.cached_property
     def _gather(self) -> tuple[np.ndarray, np.ndarray]:
@@ -297,6 +444,7 @@ class _Condensed:
     bound_map: FloatArray  # (moving bound rows, n + 3): the state bounds from [x~ | d] ...
     bound_offset: FloatArray  # ... plus these
     path: FloatArray  # (n P, n + 4 M + 3): the predicted states from [x~ | U | d]
+    bounds: list[_Bound]  # the soft families' bounds at this linearization's heading
 
 
 class LinearMPC:
@@ -312,7 +460,8 @@ class LinearMPC:
         self.n = state_dim(airframe.rotor_time_constant_s)  # state dimension: 12, or 16 with the rotor lag
         self._horizon_times = np.arange(1, self.P + 1, dtype=float) * dt
         self._horizon_times.flags.writeable = False
-        penalties, turned = self._lay_out_bounds()
+        penalties, quadratics, turned = self._lay_out_bounds()
+        self._sees = config.view is not None  # the view family is on: the reference's look_at is used
         self.n_families = penalties.size  # the config's families of SOFT_FAMILIES
         self.n_slack = self.n_families * self.P  # one slack per family and step k = 1..P
         self.n_z = self.n_u + self.n_slack
@@ -321,6 +470,7 @@ class LinearMPC:
         )  # (NOUT P,)
         self._r_in = np.tile(np.asarray(config.input_weight, dtype=float), self.M)
         self._slack_linear = np.repeat(penalties, self.P)
+        self._slack_quadratic = np.repeat(quadratics, self.P)
         # The tracking cost is normalized so a 1 m position error held over the horizon costs about 1: the
         # constraint duals are then O(1)-O(100) and an exact slack penalty of modest size is exact, which is
         # what ADMM converges on quickly (a penalty of 1e4 in raw units needs hundreds of iterations).
@@ -361,13 +511,16 @@ class LinearMPC:
         """The hover model at heading ``yaw``, with the airframe's rotor lag."""
         return HoverModel.at(self.airframe, yaw, self.dt, self.airframe.rotor_time_constant_s)
 
-    def _lay_out_bounds(self) -> tuple[FloatArray, bool]:
+    def _lay_out_bounds(self) -> tuple[FloatArray, FloatArray, bool]:
         """The rows of the config's soft families (``SOFT_FAMILIES``, in table order) in OSQP's A, l and u after
         the rotor rows, each family's slack block in its order, and the bounds' affine map's rows. Returns the
-        families' slack penalties and whether any family bounds a state a turn of the x-y axes changes."""
+        families' slack penalties, their quadratic terms and whether any family bounds a state a turn of the x-y axes
+        changes."""
         P, n = self.P, self.n
-        bounds: list[tuple[bool, np.ndarray, int, float | str, np.ndarray, np.ndarray]] = []
+        bounds: list[tuple[bool, np.ndarray, int, float | str, np.ndarray, np.ndarray, SoftFamily | None]] = []
+        faces: dict[int, np.ndarray] = {}
         penalties: list[float] = []
+        quadratics: list[float] = []
         turned = False
         for i, family in enumerate(SOFT_FAMILIES):
             sides = family.limits(self.config)
@@ -375,12 +528,17 @@ class LinearMPC:
                 continue
             if i >= len(self.config.slack_penalty):
                 raise ValueError(f"MPCConfig.slack_penalty has no entry for the soft family {family.name!r}")
-            # one row per state and per combination of the states at every step k = 1..P (a block of P each)
-            weights = [np.eye(len(family.states))[j] for j in range(len(family.states))]
-            weights += [np.asarray(c, dtype=float) for c in family.combinations]
+            if family.rows is not None:  # rows of its own, relative to a point: made at each heading
+                made = family.rows(self.config, 0.0)
+                assert made is not None
+                weights = list(made[0])
+            else:
+                # one row per state and per combination of the states at every step k = 1..P (a block of P each)
+                weights = [np.eye(len(family.states))[j] for j in range(len(family.states))]
+                weights += [np.asarray(c, dtype=float) for c in family.combinations]
             blocks = [np.arange(P)] * len(weights)
             steps = np.concatenate(blocks)
-            norms = [float(np.linalg.norm(w)) for w in weights]
+            norms = [1.0 if family.rows is not None else float(np.linalg.norm(w)) for w in weights]
             scale = np.concatenate([np.full(k.size, norm) for norm, k in zip(norms, blocks, strict=True)])
             select = np.zeros((steps.size, n * P))
             first = 0
@@ -390,9 +548,16 @@ class LinearMPC:
                 first += k.size
             if family.combinations and any(isinstance(limit, str) for _, limit in sides):
                 raise ValueError(f"soft family {family.name!r}: combinations need a constant limit")
-            bounds += [(upper, select, len(penalties), limit, scale, steps) for upper, limit in sides]
+            own = family if family.rows is not None else None
+            for upper, limit in sides:
+                if own is not None:
+                    faces[len(bounds)] = np.repeat(np.arange(len(weights)), P)
+                bounds.append((upper, select, len(penalties), limit, scale, steps, own))
             penalties.append(float(self.config.slack_penalty[i]))
-            turned = turned or not _TURNED.isdisjoint(family.states)
+            quadratics.append(
+                self.config.slack_quadratic if family.quadratic is None else family.quadratic(self.config)
+            )
+            turned = turned or (own is None and not _TURNED.isdisjoint(family.states))
         # the bounds' map: the constant limits' rows first, then the ones the reference's limits are added to
         moving = sorted(range(len(bounds)), key=lambda j: isinstance(bounds[j][3], str))
         moving_rows, row = {}, 0
@@ -401,12 +566,17 @@ class LinearMPC:
             row = moving_rows[j].stop
         row = self.n_u
         self._bounds: list[_Bound] = []
-        for j, (upper, select, slack, limit, scale, steps) in enumerate(bounds):
+        for j, (upper, select, slack, limit, scale, steps, own) in enumerate(bounds):
             qp = slice(row, row + select.shape[0])
-            self._bounds.append(_Bound(upper, qp, select, slack, limit, scale, steps, moving_rows[j]))
+            bound = _Bound(upper, qp, select, slack, limit, scale, steps, moving_rows[j], own, faces.get(j))
+            self._bounds.append(bound.at_heading(self.config, 0.0, n))
             row = qp.stop
-        self._moving = [self._bounds[j] for j in moving]  # in the bounds' map's order
-        return np.asarray(penalties, dtype=float), turned
+        self._moving_order = moving  # the bounds' map's order
+        return np.asarray(penalties, dtype=float), np.asarray(quadratics, dtype=float), turned
+
+    def _bounds_at(self, yaw: float) -> list[_Bound]:
+        """The bounds with the rows of the families that state their own made at heading ``yaw``."""
+        return [b.at_heading(self.config, yaw, self.n) for b in self._bounds]
 
     # -- matrices ---------------------------------------------------------------------------------------
     def _build(self, model: HoverModel) -> None:
@@ -439,12 +609,13 @@ class LinearMPC:
         qg = gamma_y.T * (self._q_out * self._cost_scale)  # Gamma_y^T Q, normalized
         hessian = np.zeros((self.n_z, self.n_z))
         hessian[: self.n_u, : self.n_u] = 2.0 * (qg @ gamma_y + np.diag(self._r_in * self._cost_scale))
-        hessian[self.n_u :, self.n_u :] = 2.0 * self.config.slack_quadratic * np.eye(self.n_slack)
+        hessian[self.n_u :, self.n_u :] = 2.0 * np.diag(self._slack_quadratic)
         q_gain_x = 2.0 * qg @ phi[out_rows]  # q_u = q_gain_x x~ - q_gain_r r (+ the disturbance terms)
         q_gain_d = 2.0 * qg @ gamma_d[out_rows]
         q_gain_tail = 2.0 * qg @ gamma_tail[out_rows]
+        bounds = self._bounds_at(model.yaw)
         q_map, bound_map, bound_offset, path = self._affine_maps(
-            phi, gamma, gamma_d, gamma_tail, 2.0 * qg, q_gain_x, q_gain_d, q_gain_tail
+            bounds, phi, gamma, gamma_d, gamma_tail, 2.0 * qg, q_gain_x, q_gain_d, q_gain_tail
         )
         return _Condensed(
             phi=phi,
@@ -456,15 +627,17 @@ class LinearMPC:
             q_gain_r=2.0 * qg,
             q_gain_d=q_gain_d,
             q_gain_tail=q_gain_tail,
-            constraints=self._assemble_constraints(gamma),
+            constraints=self._assemble_constraints(bounds, gamma),
             q_map=q_map,
             bound_map=bound_map,
             bound_offset=bound_offset,
             path=path,
+            bounds=bounds,
         )
 
     def _affine_maps(
         self,
+        bounds: list[_Bound],
         phi: FloatArray,
         gamma: FloatArray,
         gamma_d: FloatArray,
@@ -493,18 +666,19 @@ class LinearMPC:
         )
         q_map = np.hstack([q_gain_x, -q_gain_r, q_d])  # (n_u, n + 7 P + 3)
         free = np.hstack([phi, free_d])  # (n P, n + 3): the free states from [x~ | d]
-        rows = [-b.of(free) for b in self._moving]
-        offset = [b.offset() for b in self._moving]
+        moving = [bounds[j] for j in self._moving_order]
+        rows = [-b.of(free) for b in moving]
+        offset = [b.offset() for b in moving]
         path = np.hstack([phi, gamma, free_d])
         return q_map, np.vstack(rows), np.concatenate(offset), path
 
-    def _assemble_constraints(self, gamma: FloatArray) -> FloatArray:
+    def _assemble_constraints(self, bounds: list[_Bound], gamma: FloatArray) -> FloatArray:
         blocks = []
         # rotor thrusts: Alloc^-1 applied to each of the M inputs
         rotor = np.kron(np.eye(self.M), self.allocator.inverse)
         blocks.append(np.hstack([rotor, np.zeros((self.n_u, self.n_slack))]))
 
-        for b in self._bounds:  # state - s <= limit (upper), state + s >= limit (lower)
+        for b in bounds:  # state - s <= limit (upper), state + s >= limit (lower)
             # each row uses the slack of its family at its step
             size = b.size
             s = np.zeros((size, self.n_slack))
@@ -564,14 +738,15 @@ class LinearMPC:
         self._up = np.minimum(self._u, QPSolver.INFINITY)
         # the bounds that move per step: (l or u, its rows, the bounds' map's rows), and those with a reference's
         # limit with the clip to OSQP's infinity
+        moving = [(j, self._bounds[j]) for j in self._moving_order]
         self._constant_moves = [
-            (self._up if b.upper else self._lo, b.qp, b.moving) for b in self._moving if not isinstance(b.limit, str)
+            (self._up if b.upper else self._lo, b.qp, b.moving) for _, b in moving if not isinstance(b.limit, str)
         ]
         self._reference_moves = [
-            (np.minimum, QPSolver.INFINITY, self._up, b.qp, b.moving, b.limit)
+            (np.minimum, QPSolver.INFINITY, self._up, b.qp, b.moving, j)
             if b.upper
-            else (np.maximum, -QPSolver.INFINITY, self._lo, b.qp, b.moving, b.limit)
-            for b in self._moving
+            else (np.maximum, -QPSolver.INFINITY, self._lo, b.qp, b.moving, j)
+            for j, b in moving
             if isinstance(b.limit, str)
         ]
         self._path_in = np.zeros(self._m.path.shape[1])
@@ -653,7 +828,11 @@ class LinearMPC:
         if disturbance is not None:
             d_m = np.array(disturbance, dtype=float)
             d_m[0:2] = d_m[0:2] @ turn
-        return x_m, Reference(positions, velocities, ref.yaw, ref.floor_m), d_m
+        look_at = ref.look_at
+        if look_at is not None:
+            look_at = np.array(look_at, dtype=float)
+            look_at[:, 0:2] = ref.look_at[:, 0:2] @ turn  # type: ignore[index]
+        return x_m, Reference(positions, velocities, ref.yaw, ref.floor_m, look_at), d_m
 
     def _turn(self) -> FloatArray | None:
         """World x-y to the model's x-y for row vectors (``v @ turn``); ``None`` when the axes are the same."""
@@ -702,8 +881,8 @@ class LinearMPC:
             q[: self.n_u] -= 2.0 * self._cost_scale * self._r_in * np.tile(u_ss, self.M)  # (u - u_ss)' R (u - u_ss)
             free = free + self._m.gamma_d @ disturbance + self._m.gamma_tail @ u_ss
         lower, upper = self._l, self._u
-        for b in self._bounds:
-            limit = getattr(ref, b.limit) if isinstance(b.limit, str) else b.limit * b.scale
+        for b in self._m.bounds:
+            limit = b.reference_limit(ref) if isinstance(b.limit, str) else b.limit * b.scale
             (upper if b.upper else lower)[b.qp] = limit - b.of(free)
         return q, lower, upper
 
@@ -730,8 +909,9 @@ class LinearMPC:
         np.matmul(self._q_map, v, out=q[: self.n_u])
         for target, rows, moving in self._constant_moves:
             target[rows] = y[moving]
-        for clip, bound, target, rows, moving, name in self._reference_moves:  # a reference's limit may be inf
-            clip(getattr(ref, name) + y[moving], bound, out=target[rows])
+        bounds = self._m.bounds
+        for clip, bound, target, rows, moving, j in self._reference_moves:  # a reference's limit may be inf
+            clip(bounds[j].reference_limit(ref) + y[moving], bound, out=target[rows])
         return q, lo, up
 
     def steady_input(self, disturbance: FloatArray) -> FloatArray:
@@ -758,7 +938,11 @@ class LinearMPC:
             distance = math.sqrt(float(error @ error))
             if distance > reach:
                 positions = positions - (1.0 - reach / distance) * error
-        ref = Reference(positions, reference.velocities, ref_yaw, np.asarray(reference.floor_m, float))
+        look_at = reference.look_at if self._sees else None  # where the car is: never pulled towards the quad
+        view = self.config.view
+        if look_at is not None and view is not None and view.outside(x, yaw, look_at[0]) > view.release_m:
+            look_at = None  # the car is out of the picture now: chase it (bringing it back in needs no view held)
+        ref = Reference(positions, reference.velocities, ref_yaw, np.asarray(reference.floor_m, float), look_at)
         return self._to_model_axes(x_dev, ref, disturbance)
 
     def solve(self, x: FloatArray, reference: Reference, disturbance: FloatArray | None = None) -> MPCResult:
@@ -867,4 +1051,10 @@ def _finite(a: FloatArray) -> bool:
 
 
 def _reference_finite(ref: Reference) -> bool:
-    return _finite(ref.positions) and _finite(ref.velocities) and _finite(ref.yaw)
+    look_at = ref.look_at
+    return (
+        _finite(ref.positions)
+        and _finite(ref.velocities)
+        and _finite(ref.yaw)
+        and (look_at is None or _finite(look_at))
+    )

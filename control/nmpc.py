@@ -339,7 +339,11 @@ class NMPCController:
         P, n, cfg = self.N, self.n, self.config  # here P counts the shooting nodes 1..N
         self.n_u = ROTORS * P
         self.n_x = n * P
-        families = [(i, f, sides) for i, f in enumerate(SOFT_FAMILIES) if (sides := f.limits(cfg)) is not None]
+        families = [  # not the families that state their own rows (the LMPC's view of the car): not modelled here
+            (i, f, sides)
+            for i, f in enumerate(SOFT_FAMILIES)
+            if f.rows is None and (sides := f.limits(cfg)) is not None
+        ]
         self.n_s = len(families) * P
         self.n_z = self.n_u + self.n_x + self.n_s
         ux0, xx0, sx0 = 0, self.n_u, self.n_u + self.n_x

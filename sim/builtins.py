@@ -8,15 +8,17 @@ whichever plugins those are.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from quadtrack.contracts import Autopilot, CarEstimator, Controller, PartContext, Predictor
+from quadtrack.contracts import Autopilot, CarEstimator, Controller, Mounting, PartContext, Predictor
 from quadtrack.control.autopilot import Autopilot as QuadtrackAutopilot
 from quadtrack.control.lmpc import LMPCController
-from quadtrack.control.mpc import LinearMPC
+from quadtrack.control.mpc import LinearMPC, ViewGeometry
 from quadtrack.estimation.estimator import CarEstimator as QuadtrackEstimator
 from quadtrack.estimation.predictor import make_predictor
 
@@ -86,8 +88,31 @@ def polynomial(context: PartContext, params: Any = None) -> Predictor:
 
 @_builtin
 def lmpc(context: PartContext, params: Any = None) -> Controller:
-    """The linear MPC on OSQP (``quadtrack.control.mpc``), configured by the ``mpc`` section."""
-    return LMPCController(LinearMPC(context.airframe, _scenario(context).mpc.to_config(), context.control_dt))
+    """The linear MPC on OSQP (``quadtrack.control.mpc``), configured by the ``mpc`` section; it keeps the car in
+    the camera's picture (``mpc.keep_in_view``; by default with a rendered camera) as the mounting states it."""
+    s = _scenario(context)
+    config = s.mpc.to_config()
+    keep = config.keep_in_view if config.keep_in_view is not None else s.camera.kind == "rendered"
+    if keep:
+        config = dataclasses.replace(config, view=view_geometry(context.mounting, s.quad.offset_m[2]))
+    return LMPCController(LinearMPC(context.airframe, config, context.control_dt))
+
+
+def view_geometry(mounting: Mounting | None, offset_z_m: float) -> ViewGeometry:
+    """The down camera's picture and the car's fiducial as the mounting states them, linearized at the camera's
+    height above the fiducial when the quad is at its tracking height ``offset_z_m`` above the car."""
+    if mounting is None:
+        raise ValueError("keeping the car in view needs the context's mounting (the camera and the fiducial)")
+    camera_z = float(mounting.camera_position_body_m[2])
+    height = max(offset_z_m + camera_z - mounting.car_marker_height_m, 0.1)
+    return ViewGeometry.of_camera(
+        mounting.camera_fov_deg,
+        np.asarray(mounting.camera_rotation_body, dtype=float),
+        camera_z,
+        mounting.car_marker_height_m,
+        mounting.car_marker_side_m,
+        height,
+    )
 
 
 @_builtin

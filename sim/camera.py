@@ -22,6 +22,18 @@ from quadtrack.settings import Setting
 MEAS_POS = slice(0, 3)
 MEAS_YAW = 3
 MEAS_DIM = 4
+# The rendered camera's errors fitted by benchmarks/vision_error.py: sd = b r^2 (r the range to the marker, m)
+# across the optical axis (the mean of x and y), along it (depth) and in yaw; the shim's default.
+RANGE_NOISE = (1.3e-3, 0.9e-3, 1.0e-3)
+FIT_RANGE_M = 4.0  # the fit's farthest range (detected 62 % of the time there): beyond it the noise is held
+
+
+def frame_variance(noise: float, range_noise: tuple[float, float, float], range_m: float) -> FloatArray:
+    """The variance (4,) of a frame's ``[across, across, depth, yaw]`` at ``range_m``: ``noise`` plus (b r^2)^2,
+    r at most ``FIT_RANGE_M``."""
+    across, depth, yaw = range_noise
+    grow = np.array([across, across, depth, yaw]) * min(range_m, FIT_RANGE_M) ** 2
+    return np.asarray(noise + grow * grow, dtype=float)
 
 
 class CameraConfig(Section):
@@ -29,6 +41,9 @@ class CameraConfig(Section):
 
     Attributes:
         noise: variance r of v ~ N(0, r I) on ``[x y z yaw]`` (m^2 and rad^2).
+        range_noise: b of a standard deviation that grows by b r^2 with the range r (m) from the camera to the
+            car, across the optical axis, along it and in yaw (added to ``noise`` in variance): the rendered
+            camera's fit (``RANGE_NOISE``). Each frame carries its variance as its covariance.
         latency_s: delay between capture and delivery (the measurement keeps its capture time).
         dropout_prob: probability that a frame is lost.
         fov_half_angle_deg: half-angle of the downward camera's view cone; ``None`` sees everywhere.
@@ -48,6 +63,14 @@ class CameraConfig(Section):
     """
 
     noise: Annotated[float, Field(gt=0.0, le=100.0), Setting("m^2, rad^2", "R = r I on `[x y z yaw]`")] = 1.0e-4
+    range_noise: Annotated[
+        tuple[NonNegative, NonNegative, NonNegative],
+        Setting(
+            "m/m^2, m/m^2, rad/m^2",
+            "`[across, depth, yaw]`: the sd grows by b r^2 with the range r to the car (added in variance to "
+            "`noise`), fitted to the rendered camera (README: Rendered camera); `[0, 0, 0]`: the paper's constant R",
+        ),
+    ] = RANGE_NOISE
     latency_s: Annotated[
         float,
         Field(ge=0.0, le=1.0),
@@ -134,6 +157,7 @@ class Measurement:
     t_delivered: float
     z: FloatArray
     outlier: bool = False
+    covariance: FloatArray | None = None  # (4, 4) the camera's noise model's, in the frame's axes
 
 
 @dataclass
@@ -155,7 +179,6 @@ class Camera:
         self._every = rates.control_per_camera
         self._control_dt = rates.control_dt
         self._rng = rng
-        self._sigma = math.sqrt(config.noise)
         self._cos_fov = (
             math.cos(math.radians(config.fov_half_angle_deg)) if config.fov_half_angle_deg is not None else None
         )
@@ -184,7 +207,7 @@ class Camera:
     def _draw(self) -> tuple[FloatArray, bool, bool, float]:
         """This frame's random numbers: the noise, whether it is dropped, whether it is an outlier and that
         outlier's direction. All are drawn for every frame, so that options do not shift the random stream."""
-        noise = self._rng.normal(0.0, self._sigma, MEAS_DIM)
+        noise = self._rng.normal(0.0, 1.0, MEAS_DIM)
         dropped = self._rng.random() < self.config.dropout_prob
         is_outlier = self._rng.random() < self.config.outlier_prob
         direction = self._rng.uniform(-math.pi, math.pi)
@@ -201,12 +224,15 @@ class Camera:
         t = truth.t
         self.stats.frames += 1
         car_position, car_yaw = truth.car_position, truth.car_yaw
-        noise, dropped, is_outlier, direction = self._draw()
+        unit_noise, dropped, is_outlier, direction = self._draw()
         if not self.in_view(truth):
             self.stats.out_of_view += 1
             return
         if self._lost(t, dropped):
             return
+        c = self.config
+        variance = frame_variance(c.noise, c.range_noise, float(np.linalg.norm(car_position - truth.camera_position)))
+        noise = unit_noise * np.sqrt(variance)
         z = np.empty(MEAS_DIM)
         if self.config.frame == "body":
             cam_pos, cam_rot = truth.camera_position, truth.camera_rotation
@@ -218,4 +244,4 @@ class Camera:
         if is_outlier:
             self.stats.outliers_injected += 1
             z[MEAS_POS] += self.config.outlier_m * np.array([math.cos(direction), math.sin(direction), 0.0])
-        self._queue.push(Measurement(t, t + self.config.latency_s, z, is_outlier))
+        self._queue.push(Measurement(t, t + self.config.latency_s, z, is_outlier, np.diag(variance)))

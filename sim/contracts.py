@@ -157,11 +157,14 @@ class StateMeasurement:
 class CameraFrame:
     """One camera frame of the car taken at ``t_capture``: ``z = [x, y, z, yaw]`` in the world frame, or in
     ``body`` mode the car's position in the camera's frame (MuJoCo's: x right in the image, y up, looking along
-    -z) and its heading relative to the quad's."""
+    -z) and its heading relative to the quad's. ``covariance`` (4, 4) is the camera's own statement of the
+    frame's error on ``z`` in the frame's axes (its noise model: the errors grow with the range to the car);
+    ``None``: the camera states none (the estimator's configured measurement noise applies)."""
 
     t_capture: float
     z: FloatArray
     frame: Literal["world", "body"] = "world"
+    covariance: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -263,13 +266,15 @@ class Predictor(Protocol):
 @dataclass(frozen=True, eq=False)
 class Reference:
     """What the quad should track at the future instants of the controller's ``horizon_times``: world positions
-    (P, 3), velocities (P, 3), headings (P,) in rad (any branch), and the altitude floor (P,) below which the
-    quad must not go (-inf: none)."""
+    (P, 3), velocities (P, 3), headings (P,) in rad (any branch), the altitude floor (P,) below which the
+    quad must not go (-inf: none), and the point its down camera should keep in view at each instant (P, 3; the
+    car's predicted position; ``None``: nothing to keep in view). A controller may ignore ``look_at``."""
 
     positions: FloatArray
     velocities: FloatArray
     yaw: FloatArray
     floor_m: FloatArray
+    look_at: FloatArray | None = None
 
     @classmethod
     def hold(cls, position: FloatArray, yaw: float, steps: int) -> Reference:
@@ -426,12 +431,17 @@ class Autopilot(Protocol):
 class Mounting:
     """What flight software knows of its vehicle and its target beyond the airframe: the camera's mount in the
     body frame (position (3,) m, camera-to-body rotation (3, 3) as rows), the landing gear's height below the
-    body origin and the car's roof height above its origin (m)."""
+    body origin and the car's roof height above its origin (m); the camera's field of view (its picture's full
+    horizontal and vertical angles, deg, about its optical axis, its -z) and the car's fiducial (the height of
+    its centre above the car's origin and the side of its square, m)."""
 
     camera_position_body_m: tuple[float, float, float]
     camera_rotation_body: tuple[tuple[float, float, float], ...]
     gear_height_m: float
     car_roof_m: float
+    camera_fov_deg: tuple[float, float] = (106.26, 90.0)  # assets/quadrotor.xml's quad_down at 640 x 480
+    car_marker_height_m: float = 0.251
+    car_marker_side_m: float = 0.24
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,7 +20,7 @@ from quadtrack.loop import LoopConfig, Outcome, Recorder, Trace, run
 from quadtrack.plant import Plant
 from quadtrack.scenario import Scenario
 from quadtrack.sensing import ExactStateSensor, StateSensor
-from quadtrack.world import AirframeChanges, World, load_model, read_airframe
+from quadtrack.world import AirframeChanges, World, camera_fov_deg, car_marker, load_model, read_airframe
 
 # A random drive is drawn this far past the run's end, so that a predictor given the car's future inputs
 # (estimator.inputs: known) has them over its whole horizon at the last step.
@@ -72,7 +72,14 @@ def build(
     rates = scenario.rates_hz.to_config()
     rng = np.random.default_rng(scenario.seed) if rng is None else rng
     car_rng, camera_rng, driver_rng, air_rng, sensor_rng = rng.spawn(5)
-    world = World(load_model(rates.physics_hz, changes=scenario.quad.airframe_changes(), payload=scenario.car.payload))
+    world = World(
+        load_model(
+            rates.physics_hz,
+            changes=scenario.quad.airframe_changes(),
+            payload=scenario.car.payload,
+            occluders=scenario.world.occluders,
+        )
+    )
 
     program = scenario.car.to_program(scenario.duration_s + HORIZON_MARGIN_S, rates.control_dt, driver_rng)
     car = UnicycleCar(
@@ -102,11 +109,15 @@ def build(
     nominal = AirframeChanges(rotor_time_constant_s=scenario.quad.rotor_time_constant_s)
     airframe = read_airframe(load_model(rates.physics_hz, changes=nominal))
     scene = plant.scene
+    marker_height, marker_side = car_marker(world.model)
     mounting = Mounting(
         camera_position_body_m=tuple(float(c) for c in scene.camera_position_body_m),  # type: ignore[arg-type]
         camera_rotation_body=tuple(tuple(float(c) for c in row) for row in scene.camera_rotation_body),  # type: ignore[misc]
         gear_height_m=float(scene.gear_height_m),
         car_roof_m=float(scene.car_roof_m),
+        camera_fov_deg=_camera_fov(scenario, world),
+        car_marker_height_m=marker_height,
+        car_marker_side_m=marker_side,
     )
     given: dict[str, Callable[..., Any] | None] = {
         "estimator": estimator, "predictor": predictor, "controller": controller, "autopilot": autopilot,
@@ -144,3 +155,15 @@ def build(
         landing=scenario.quad.mission.kind == "land",
     )
     return Parts(plant, flight, config, plugins.algorithm_record(scenario.algorithm(), used))
+
+
+def _camera_fov(scenario: Scenario, world: World) -> tuple[float, float]:
+    """The down camera's full field of view (horizontal, vertical; deg) as its flight software knows it: the
+    rendered camera's (its resolution and ``fov_deg``), a shim's view cone (the square inside it), else the
+    MJCF camera's at the scenario's resolution."""
+    c = scenario.camera
+    if c.kind == "shim" and c.fov_half_angle_deg is not None:
+        side = 2.0 * math.degrees(math.atan(math.tan(math.radians(c.fov_half_angle_deg)) / math.sqrt(2.0)))
+        return side, side
+    width, height = c.resolution_px
+    return camera_fov_deg(world.model, width, height, c.fov_deg)

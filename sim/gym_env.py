@@ -380,9 +380,13 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
             update = tracker.estimator.step(obs.t)
         else:
             world = np.asarray(frame.z, dtype=float)
+            noise = None if frame.covariance is None else np.array(frame.covariance, dtype=float)
             if frame.frame == "body":
-                world = self._in_world(obs, world)
-            update = tracker.estimator.step(obs.t, world, frame.t_capture)
+                world, noise = self._in_world(obs, world, noise)
+            if noise is None:
+                update = tracker.estimator.step(obs.t, world, frame.t_capture)
+            else:  # the camera's own covariance of the frame, as quadtrack's autopilot gives it
+                update = tracker.estimator.step(obs.t, world, frame.t_capture, noise=noise)
         lap = self._loop.lap if self._loop is not None and not self._loop.done else no_lap  # none after the end
         lap("estimation")
         e = update.estimate
@@ -399,17 +403,25 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         v[f["car_yaw_rad"]], v[f["car_speed_mps"]] = e.yaw, e.speed
         v[f["path"]] = self._prediction.ravel()
 
-    def _in_world(self, obs: Observation, z: FloatArray) -> FloatArray:
-        """A frame seen in the camera's frame as a world pose, by the state measurement and the camera's mount."""
+    def _in_world(
+        self, obs: Observation, z: FloatArray, noise: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray | None]:
+        """A frame seen in the camera's frame as a world pose, by the state measurement and the camera's mount, and
+        its covariance (if it has one) turned into the world's axes."""
         loop = self._loop
         assert loop is not None
         scene, s = loop.plant.scene, obs.state
         body = quat_to_matrix(rpy_to_quat(*(float(c) for c in s.rpy_rad)))
         camera = s.position_m + body @ np.asarray(scene.camera_position_body_m, dtype=float)
+        to_world = body @ np.asarray(scene.camera_rotation_body, dtype=float)
         out = np.empty(4)
-        out[0:3] = camera + body @ np.asarray(scene.camera_rotation_body, dtype=float) @ z[0:3]
+        out[0:3] = camera + to_world @ z[0:3]
         out[3] = wrap_angle(float(s.rpy_rad[2]) + float(z[3]))
-        return out
+        if noise is not None:
+            noise[0:3, 0:3] = to_world @ noise[0:3, 0:3] @ to_world.T
+            noise[0:3, 3] = to_world @ noise[0:3, 3]
+            noise[3, 0:3] = noise[0:3, 3]
+        return out, noise
 
     def _effort(self, thrusts_n: FloatArray) -> float:
         """The mean over the rotors of ((thrust - hover thrust) / the rotor's range)^2."""

@@ -36,12 +36,13 @@ STEADY_FROM = 0.5  # "steady" is the run from this fraction of its steps on (the
 # is as in 1
 SCHEMA_VERSION = 2
 
+LOST_AFTER_S = 1.0  # no frame taken for longer than this after one: the car is lost (tracking.losses)
 RunStatus = Literal["ok", "not_tracking", "diverged", "interrupted", "error"]
 WorldKind = Literal["ideal", "realistic", "custom"]
 
 
-def _f(unit: str, meaning: str) -> Any:
-    return Field(description=meaning, json_schema_extra={"unit": unit})
+def _f(unit: str, meaning: str, **default: Any) -> Any:
+    return Field(description=meaning, json_schema_extra={"unit": unit}, **default)
 
 
 class _Part(BaseModel):
@@ -56,6 +57,18 @@ class Tracking(_Part):
     pos_err_final_m: float | None = _f("m", "|e| at the last step")
     pos_bias_steady_m: float | None = _f("m", "norm of the mean error vector over the steady part (a steady offset)")
     settle_time_s: float | None = _f("s", f"first time after which |e| stays below {SETTLE_M:g} m (null: never)")
+    losses: int = _f(
+        "",
+        f"times the car was lost: no camera frame taken for more than {LOST_AFTER_S:g} s after one (from the first "
+        "frame on, over the tracking part)",
+        default=0,
+    )
+    reacquire_s: float | None = _f(
+        "s",
+        "the longest time between the last frame before a loss and the first after it (null: none ended)",
+        default=None,
+    )
+    lost_at_end: bool = _f("", "the car was lost when the tracking part ended (a loss not reacquired)", default=False)
 
 
 class Estimation(_Part):
@@ -128,6 +141,12 @@ class CameraCounts(_Part):
     reaccepted: int = _f("", "frames first gated out, then applied when the next frame showed a maneuver")
     outliers: int = _f("", "delivered frames with an injected gross error (camera.outlier_prob)")
     outliers_rejected: int = _f("", "of those, the ones the estimator refused")
+    in_view_fraction: float | None = _f(
+        "",
+        "fraction of the control steps from the first frame on (the tracking part) at which the car's fiducial was "
+        "whole inside the down camera's picture (the truth's geometry: whether or not it was hidden or detected)",
+        default=None,
+    )
 
 
 class Landing(_Part):
@@ -220,7 +239,7 @@ class Metrics(_Part):
     @classmethod
     def failed(cls, scenario: str, seed: int, reason: str, wall_time_s: float, world: WorldKind = "ideal") -> Metrics:
         """The record of a run that could not produce any metrics (an error inside it): status ``error``."""
-        nulls = {name: None for name in Tracking.model_fields}
+        nulls: dict[str, Any] = {name: None for name, f in Tracking.model_fields.items() if f.is_required()}
         return cls(
             schema_version=SCHEMA_VERSION,
             scenario=scenario,
@@ -334,6 +353,35 @@ def sees_car(trace: Trace) -> np.ndarray:
     return seen & ~(trace.view("gear_above_pad") <= SEES_ABOVE_PAD_M)  # NaN (not simulated): high enough
 
 
+def in_view_fraction(trace: Trace, k: int) -> float | None:
+    """The fraction of the first ``k`` steps, from the first frame's capture on, at which the car was in the
+    camera's picture (``car_in_view``); ``None`` without a frame."""
+    if not trace.meas_t or not k:
+        return None
+    t = trace.view("t")[:k]
+    seen = trace.view("car_in_view")[:k][t >= min(trace.meas_t) - 1e-9]
+    return _num(float(np.mean(seen))) if seen.size else None
+
+
+def losses(trace: Trace, k: int) -> dict[str, Any]:
+    """``tracking.losses``, ``reacquire_s`` and ``lost_at_end`` over the first ``k`` steps: each gap of more than
+    ``LOST_AFTER_S`` between the capture times of successive frames is a loss, ended by the frame after it (its
+    length the time to reacquire); so is a last frame more than that before the tracking part's end."""
+    if not trace.meas_t or not k:
+        return {"losses": 0, "reacquire_s": None, "lost_at_end": False}
+    end = float(trace.view("t")[k - 1])
+    taken = np.unique(np.asarray(trace.meas_t, dtype=float))
+    taken = taken[taken <= end + 1e-9]
+    gaps = np.diff(taken)
+    ended = gaps[gaps > LOST_AFTER_S + 1e-9]
+    at_end = end - float(taken[-1]) > LOST_AFTER_S + 1e-9
+    return {
+        "losses": int(ended.size + at_end),
+        "reacquire_s": _num(float(ended.max())) if ended.size else None,
+        "lost_at_end": bool(at_end),
+    }
+
+
 def position_nees(trace: Trace) -> np.ndarray:
     """(K,) NEES of the estimate's position at every step where it tracks a car it can see (``sees_car``; NaN
     elsewhere)."""
@@ -406,6 +454,7 @@ def compute(
             pos_err_final_m=_num(float(norm[-1])) if k else None,
             pos_bias_steady_m=_num(float(np.linalg.norm(err[half:].mean(axis=0)))) if k > half else None,
             settle_time_s=settle_time(trace.view("t")[:k], norm),
+            **losses(trace, k),
         ),
         estimation=Estimation(
             pos_rmse_m=_num(_rms(np.linalg.norm(est_err, axis=1))),
@@ -422,6 +471,7 @@ def compute(
             iters_max=int(trace.view("iterations").max()) if k else 0,
         ),
         camera=CameraCounts(
+            in_view_fraction=in_view_fraction(trace, k),
             measurements=int(outcome.measurements),
             dropped=int(outcome.dropped),
             rejected=int(outcome.rejected),

@@ -23,7 +23,7 @@ from quadtrack.camera import Camera, CameraStats
 from quadtrack.car import UnicycleCar
 from quadtrack.contracts import CameraFrame, FloatArray, Observation, QuadTruth, Sensor, StateMeasurement
 from quadtrack.rates import Rates
-from quadtrack.world import SceneDescription, World, describe
+from quadtrack.world import SceneDescription, World, camera_fov_deg, car_marker, describe
 
 GEAR_SWITCH_N = 0.3  # a foot's contact switch closes above this normal force (a quarter of the weight is ~3 N)
 GRIPPER_SWITCH_N = 0.3  # the gripper's contact switch closes above this normal force on its pad
@@ -33,6 +33,35 @@ GRIPPER_SWITCH_N = 0.3  # the gripper's contact switch closes above this normal 
 # on the pad and rocks it onto one or two feet. Eased, the body stays within ~2.5 mm (RMS) of the truth.
 CAR_EASE_S = 0.2
 _EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Picture:
+    """The down camera's picture as the truth sees it, to judge whether the car is in it: the full horizontal and
+    vertical field of view (deg) and the car's fiducial (its height above the car's origin and its side, m)."""
+
+    fov_deg: tuple[float, float]
+    marker_height_m: float
+    marker_side_m: float
+
+    def sees(
+        self, car_position: FloatArray, car_yaw: float, camera_position: FloatArray, camera_rotation: FloatArray
+    ) -> bool:
+        """Whether all four corners of the fiducial are in front of the camera and inside its picture."""
+        c, s, h = math.cos(car_yaw), math.sin(car_yaw), self.marker_side_m / 2.0
+        local = np.array([[h, h], [h, -h], [-h, -h], [-h, h]])
+        corners = np.empty((4, 3))
+        corners[:, 0] = car_position[0] + c * local[:, 0] - s * local[:, 1]
+        corners[:, 1] = car_position[1] + s * local[:, 0] + c * local[:, 1]
+        corners[:, 2] = car_position[2] + self.marker_height_m
+        seen = (corners - camera_position) @ camera_rotation  # in the camera's frame (x right, y up, along -z)
+        depth = -seen[:, 2]
+        tan_x, tan_y = (math.tan(math.radians(f) / 2.0) for f in self.fov_deg)
+        return bool(
+            np.all(depth > 0.0)
+            and np.all(np.abs(seen[:, 0]) <= tan_x * depth)
+            and np.all(np.abs(seen[:, 1]) <= tan_y * depth)
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,6 +86,7 @@ class Truth:
     gripped: bool = False  # the gripper's pad touches the payload
     payload_on_pad: bool = False  # the payload touches the car's pad
     gripper_on: bool = False  # the gripper's actuator is on
+    car_in_view: bool = False  # the car's fiducial lies whole inside the down camera's picture (not: unoccluded)
 
 
 class Plant:
@@ -86,6 +116,9 @@ class Plant:
         # above this altitude nothing can touch the quad within a control period: 0.35 m above the car's roof
         # (the quad's lowest part is 0.11 m below its centre; 0.24 m is a fall at 12 m/s for 20 ms)
         self._contact_height_m = self.scene.car_roof_m + 0.35
+        width, height = camera.config.resolution_px
+        fov = camera_fov_deg(world.model, width, height, camera.config.fov_deg)
+        self._picture = Picture(fov, *car_marker(world.model))
         self._place_car()
         if world.has_payload:  # on the pad's centre, the car's body moving with the truth from the start
             yaw_rate = car.program.inputs_at(0.0)[0]
@@ -119,8 +152,19 @@ class Plant:
         wind = self.air.wind.copy() if self.air is not None else np.zeros(3)
         feet, other = world.contacts()
         thrusts, above = world.rotor_thrusts(), world.gear_above_pad()
+        in_view = self._picture.sees(car.position, car.yaw, *world.camera_frame())
         truth = Truth(
-            self._quad_now(), car.position, car.velocity, car.yaw, car.speed, thrusts, wind, feet, above, other
+            self._quad_now(),
+            car.position,
+            car.velocity,
+            car.yaw,
+            car.speed,
+            thrusts,
+            wind,
+            feet,
+            above,
+            other,
+            car_in_view=in_view,
         )
         if not world.has_payload:
             return truth
@@ -155,7 +199,7 @@ class Plant:
         assert self._state is not None, "the state sensor has delivered by the first step"
         m = self.camera.read(t)
         self.last_frame_outlier = m is not None and m.outlier
-        frame = None if m is None else CameraFrame(m.t_capture, m.z, self.camera.config.frame)
+        frame = None if m is None else CameraFrame(m.t_capture, m.z, self.camera.config.frame, m.covariance)
         touching = bool(np.any(self.world.gear_touch() > GEAR_SWITCH_N))
         holding = self.world.has_gripper and self.world.gripper_touch() > GRIPPER_SWITCH_N
         return Observation(t, self._state, frame, touching, holding)

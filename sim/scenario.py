@@ -113,7 +113,7 @@ class MissionSection(Derived):
     ] = "track"
 
 
-@derived(take(AutopilotConfig, "offset_m", "yaw"))
+@derived(take(AutopilotConfig, "offset_m", "yaw", "view_hold_s", "lost_after_s", "search_climb_m", "search_rate_mps"))
 class QuadSection(Derived):
     """The quadrotor: its start, mission and tracking offset, and how far the simulated one is from the
     autopilot's model of it."""
@@ -374,6 +374,7 @@ class Scenario(Section):
         q = self.quad
         ideal = (
             self.world.still
+            and self.world.unobstructed
             and q.rotor_time_constant_s == 0.0
             and q.model_error == ModelError()
             and q.sensing is None

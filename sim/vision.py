@@ -13,7 +13,8 @@ image centre), the ones MuJoCo renders with.
 A marker out of the image (any corner), too small (a side under ``MIN_MARKER_PX``), too blurred to decode, or
 whose pose does not reproject onto its corners (``MAX_REPROJECTION_PX``) gives no frame. Nothing here reads the
 truth: a frame is what the picture shows, with the camera's own calibration (its intrinsics and its mount on the
-quad). The contract's ``CameraFrame`` carries no covariance; ``benchmarks/vision_error.py`` measures the errors.
+quad). Each frame carries the covariance of the noise model ``benchmarks/vision_error.py`` fitted (sd growing with
+the square of the range the camera measured: ``quadtrack.camera.frame_variance``).
 
 The heading relative to the quad's is ``yaw_car - yaw_quad`` (ZYX yaw) from the marker's full orientation: the
 car drives flat, so the quad's rotation is ``Rz(yaw_car)`` times the inverse of the car's rotation seen from the
@@ -30,15 +31,15 @@ import cv2
 import mujoco
 import numpy as np
 
-from quadtrack.camera import MEAS_DIM, MEAS_POS, MEAS_YAW, Camera, CameraConfig, Measurement
+from quadtrack.camera import MEAS_DIM, MEAS_POS, MEAS_YAW, Camera, CameraConfig, Measurement, frame_variance
 from quadtrack.contracts import FloatArray, SensedTruth
 from quadtrack.geometry import quat_to_matrix
 from quadtrack.rates import Rates
-from quadtrack.world import CAMERA, World
+from quadtrack.world import CAMERA, CAR_MARKER, MARKER_BLACK_FRACTION, World, car_marker
 
 DICTIONARY = cv2.aruco.DICT_APRILTAG_36h11
 MARKER_ID = 0
-MARKER_GEOM = "car_marker"  # the visual geom on the roof that carries it
+MARKER_GEOM = CAR_MARKER  # the visual geom on the roof that carries it
 MARKER_TEXTURE = "car_marker"  # its placeholder texture in assets/car.xml
 MARGIN_CELLS = 1  # white cells around the marker's black border, inside the geom
 MIN_MARKER_PX = 8.0  # a marker whose mean side is shorter in the image gives no frame
@@ -89,10 +90,11 @@ def install_marker(model: mujoco.MjModel) -> MarkerMount:
     picture = marker_image(width)
     start = int(model.tex_adr[tex])
     model.tex_data[start : start + height * width * channels] = np.repeat(picture[:, :, None], channels, 2).ravel()
-    geom = model.geom(MARKER_GEOM)
     cells = dictionary().markerSize + 2
-    side = 2.0 * float(geom.size[0]) * cells / (cells + 2 * MARGIN_CELLS)
-    return MarkerMount(side_m=side, height_m=float(geom.pos[2] + geom.size[2]))
+    if not math.isclose(cells / (cells + 2 * MARGIN_CELLS), MARKER_BLACK_FRACTION):
+        raise ValueError(f"{DICTIONARY}'s marker does not fill {MARKER_BLACK_FRACTION} of the geom {MARKER_GEOM}")
+    height_m, side_m = car_marker(model)
+    return MarkerMount(side_m=side_m, height_m=height_m)
 
 
 def intrinsics(fovy_deg: float, width: int, height: int) -> FloatArray:
@@ -263,11 +265,23 @@ class VisionStats:
 
 @dataclass(frozen=True, eq=False)
 class CameraPicture:
-    """The last rendered frame and what was found in it (``corners`` (4, 2) px, or ``None``), for a recording."""
+    """The last rendered frame and what was found in it, for a recording: the picture, taken at ``t``; the marker's
+    corners (4, 2) px (``None``: not found), its id, and its solved pose in cv2's camera frame (x right, y down,
+    looking along +z: ``rotation`` (3, 3) of the marker's axes, ``translation`` (3,) m of its centre; ``None``
+    without a detection); the camera's pinhole matrix ``K`` (3, 3) and the side of the marker's square (m); and
+    the camera's true pose when it was taken (world position (3,), MuJoCo camera-to-world rotation (3, 3)), with
+    which a recording draws world points (the predicted car) into the picture."""
 
     image: np.ndarray
     corners: FloatArray | None
     marker_id: int
+    t: float = 0.0
+    rotation: FloatArray | None = None
+    translation: FloatArray | None = None
+    K: FloatArray | None = None
+    side_m: float = 0.0
+    camera_position: FloatArray | None = None
+    camera_rotation: FloatArray | None = None
 
 
 class Renderer:
@@ -364,13 +378,26 @@ class RenderedCamera(Camera):
         seconds["detect"] += now - clock
         d = None if corners is None else self.detector.pose(corners)
         seconds["pose"] += time.perf_counter() - now
-        self.picture = CameraPicture(image, None if d is None else d.corners, MARKER_ID)
+        self.picture = CameraPicture(
+            image,
+            None if d is None else d.corners,
+            MARKER_ID,
+            t,
+            None if d is None else d.rotation,
+            None if d is None else d.translation,
+            self.K,
+            self.mount.side_m,
+            truth.camera_position,
+            truth.camera_rotation,
+        )
         if d is None:
             self.stats.out_of_view += 1
             return
         self.vision.detected += 1
         z = car_in_camera(d, self.mount, self._camera_to_body)
-        self._queue.push(Measurement(t, t + self.config.latency_s, z))
+        c = self.config  # the frame's covariance: the fitted noise model at the range the camera measured
+        variance = frame_variance(c.noise, c.range_noise, float(np.linalg.norm(d.translation)))
+        self._queue.push(Measurement(t, t + c.latency_s, z, covariance=np.diag(variance)))
 
     def last_picture(self) -> CameraPicture | None:
         """The last frame rendered and the marker found in it: an ``image_source`` of

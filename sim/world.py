@@ -19,6 +19,7 @@ from quadtrack.geometry import FloatArray, quat_to_matrix, quat_to_rpy, wrap_ang
 from quadtrack.paths import SCENE_XML
 
 if TYPE_CHECKING:
+    from quadtrack.aero import Occluder
     from quadtrack.car import PayloadConfig
 
 # MuJoCo's free joint: qpos = [position (3), quaternion wxyz (4)], qvel = [linear velocity in the world
@@ -35,6 +36,8 @@ QUAD_GEAR = ("quad_foot_fl", "quad_foot_fr", "quad_foot_rr", "quad_foot_rl")  # 
 GEAR_TOUCH = ("quad_touch_fl", "quad_touch_fr", "quad_touch_rr", "quad_touch_rl")  # the feet's touch sensors
 CAR_ROOF_SITE = "car_roof"  # on top of the car's roof: the height the MPC's floor is measured from
 CAMERA = "quad_down"
+CAR_MARKER = "car_marker"  # the visual geom on the car's roof that carries its fiducial (quadtrack.vision)
+MARKER_BLACK_FRACTION = 0.8  # the fiducial's black square spans 8 of the geom's 10 cells (a white cell around)
 ROTOR_ACTUATORS = ("thrust_front_left", "thrust_front_right", "thrust_rear_right", "thrust_rear_left")
 GRIPPER_BODY = "quad_gripper"  # the gripper's pad (a massless body welded under the quad), its geom and switch site
 GRIPPER_ACTUATOR = "gripper"  # its adhesion actuator: ctrl 0 off, 1 on
@@ -143,6 +146,23 @@ def describe(model: mujoco.MjModel, scene_xml: Path = SCENE_XML) -> SceneDescrip
     )
 
 
+def car_marker(model: mujoco.MjModel) -> tuple[float, float]:
+    """The car's fiducial: the height of its surface above the car's origin and the side of its black square (m),
+    from the geom ``CAR_MARKER``."""
+    geom = model.geom(CAR_MARKER)
+    return float(geom.pos[2] + geom.size[2]), 2.0 * float(geom.size[0]) * MARKER_BLACK_FRACTION
+
+
+def camera_fov_deg(
+    model: mujoco.MjModel, width: int, height: int, fovy_deg: float | None = None
+) -> tuple[float, float]:
+    """The down camera's full horizontal and vertical field of view (deg) for a ``width`` x ``height`` picture,
+    its vertical one ``fovy_deg`` (``None``: the MJCF's ``fovy``; square pixels)."""
+    fovy = float(model.cam_fovy[model.camera(CAMERA).id]) if fovy_deg is None else fovy_deg
+    half = math.tan(math.radians(fovy) / 2.0)
+    return 2.0 * math.degrees(math.atan(half * width / height)), fovy
+
+
 def gear_height(model: mujoco.MjModel) -> float:
     """How high the quad's centre of mass stands above a flat surface its feet rest on (m)."""
     return max(-(float(model.geom(n).pos[2]) - float(model.geom(n).size[0])) for n in QUAD_GEAR)
@@ -167,11 +187,14 @@ def load_model(
     scene: Path = SCENE_XML,
     changes: AirframeChanges | None = None,
     payload: PayloadConfig | None = None,
+    occluders: tuple[Occluder, ...] = (),
 ) -> mujoco.MjModel:
     """Compile the scene with ``timestep = 1 / physics_hz``, with the airframe ``changes`` applied and, with a
     ``payload``, that object on the car's roof pad (``add_payload``). Without one the gripper's pad body, its
     actuator and its switch are taken out (``remove_gripper``): nothing could be grasped, and the run's model is
-    the quadrotor's as it was before it had a gripper, to the last bit of every result.
+    the quadrotor's as it was before it had a gripper, to the last bit of every result. The ``occluders`` (the
+    scenario's ``world.occluders``) are drawn boxes of the world (``add_occluders``); without any the model is the
+    scene's as written.
 
     A rotor lag becomes MuJoCo's own actuator dynamics: ``dyntype="filterexact"`` (exact integration of
     act' = (ctrl - act) / tau, stable for any step) with ``actearly`` so the thrust of a step is the one its
@@ -194,7 +217,32 @@ def load_model(
         add_payload(spec, payload)
     else:
         remove_gripper(spec)
+    add_occluders(spec, occluders)
     return spec.compile()
+
+
+def add_occluders(spec: mujoco.MjSpec, occluders: tuple[Occluder, ...]) -> None:
+    """Each occluder a box geom of the world body, ``occluder_<i>`` in the order given, concrete grey, in the
+    visual group the cameras draw (``VISUAL_GROUP``): it hides the car (and its marker) from the down camera when
+    it is between them. It has ``contype = conaffinity = 0``: drawn only, nothing collides with it (the car drives
+    through it; a quad whose path crosses it flies through it). Nothing is added (not even its material) without
+    occluders, so the model compiles as before to the last bit."""
+    if not occluders:
+        return
+    material = spec.add_material(name="occluder", rgba=[0.36, 0.36, 0.35, 1.0], specular=0.1, shininess=0.1)
+    for i, occluder in enumerate(occluders):
+        half_yaw = 0.5 * math.radians(occluder.yaw_deg)
+        spec.worldbody.add_geom(
+            name=f"occluder_{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.5 * s for s in occluder.size_m],
+            pos=list(occluder.centre_m),
+            quat=[math.cos(half_yaw), 0.0, 0.0, math.sin(half_yaw)],
+            contype=0,
+            conaffinity=0,
+            group=VISUAL_GROUP,
+            material=material.name,
+        )
 
 
 def remove_gripper(spec: mujoco.MjSpec) -> None:

@@ -33,7 +33,7 @@ def test_delivers_at_exactly_the_camera_rate(world: World) -> None:
 def test_noise_covariance_matches_r(world: World) -> None:
     world.set_car_pose(np.array([1.0, -2.0, 0.0]), 0.5)
     r = 4e-4
-    _, out = run_camera(world, CameraConfig(noise=r), 5 * 5000)
+    _, out = run_camera(world, CameraConfig(noise=r, range_noise=(0.0, 0.0, 0.0)), 5 * 5000)  # the paper's R
     z = np.array([m.z for _, m in out])
     err = z - np.array([1.0, -2.0, 0.0, 0.5])
     np.testing.assert_allclose(err.mean(axis=0), 0.0, atol=5 * math.sqrt(r / len(z)))

@@ -17,7 +17,13 @@ def test_a_fast_yawing_quads_frames_use_the_camera_pose_of_its_state_at_capture(
     the world with the camera pose computed from the quad's true state at the capture instant (its qpos and the
     camera's mount in the body frame), lands on the car to under 1 mm. MuJoCo's ``cam_xpos/cam_xmat`` after
     ``mj_step`` are one physics step old (2 ms: 12 mrad of yaw and 4 mm of flight, about 15 mm at the car)."""
-    overrides = ["camera.frame=body", "camera.noise=1e-12", "rates_hz.camera=50", "duration_s=1"]
+    overrides = [
+        "camera.frame=body",
+        "camera.noise=1e-12",
+        "camera.range_noise=[0,0,0]",
+        "rates_hz.camera=50",
+        "duration_s=1",
+    ]
     parts = build(load_scenario(PAPER, overrides))
     plant, world = parts.plant, parts.plant.world
     scene = plant.scene

@@ -320,7 +320,7 @@ def test_a_soft_family_is_one_table_entry(airframe, monkeypatch) -> None:
 
     climb = mpc_module.SoftFamily("climb", (VEL.start + 2,), upper=lambda c: 0.5, lower=lambda c: -0.5)
     monkeypatch.setattr(mpc_module, "SOFT_FAMILIES", (*mpc_module.SOFT_FAMILIES, climb))
-    mpc = LinearMPC(airframe, MPCConfig(slack_penalty=(1.0, 1.0, 1.0, 1.0, 1.0)), DT)
+    mpc = LinearMPC(airframe, MPCConfig(slack_penalty=(1.0, 1.0, 1.0, 1.0, 1.0, 1.0)), DT)
     assert mpc.n_families == 4 and mpc.n_slack == 4 * mpc.P and mpc._turnable  # vz does not see a turn
     x = hover_state((0.0, 0.0, 1.0), yaw=0.7)
     ref = still_reference(mpc, (0.0, 0.0, 3.0), yaw=0.7)
@@ -335,4 +335,4 @@ def test_a_soft_family_is_one_table_entry(airframe, monkeypatch) -> None:
     assert np.abs(xs[:, VEL.start + 2]).max() < 0.52
     assert np.linalg.norm(xs[-1, POS] - [0.0, 0.0, 3.0]) < 0.02
     with pytest.raises(ValueError, match="climb"):
-        LinearMPC(airframe, MPCConfig(), DT)  # four penalties for five families
+        LinearMPC(airframe, MPCConfig(), DT)  # five penalties for six families

@@ -30,6 +30,9 @@ def turn_at_0_9_g(tilt_limit_deg: float) -> dict:
         "estimator": {"kind": "paper", "inputs": "known"},
         "predictor": {"kind": "model"},
         "mpc": {"tilt_limit_deg": tilt_limit_deg},
+        # the paper's constant camera noise: with the calibrated range noise (camera.range_noise) the frames of a
+        # car 5-10 m ahead are 2 cm off, and 4 of the 300 solves at the 50 deg limit reach the iteration limit
+        "camera": {"range_noise": [0.0, 0.0, 0.0]},
     }
 
 

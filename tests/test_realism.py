@@ -194,7 +194,9 @@ def test_the_state_estimate_has_the_configured_errors_and_delay() -> None:
 
 def test_body_frame_frames_are_the_car_seen_from_the_camera() -> None:
     """With a tilted, turned quad the body-frame measurement, mapped back with the true pose, is the car."""
-    parts = build(load_scenario(PAPER, ["camera.frame=body", "camera.noise=1e-12", "duration_s=1"]))
+    parts = build(
+        load_scenario(PAPER, ["camera.frame=body", "camera.noise=1e-12", "camera.range_noise=[0,0,0]", "duration_s=1"])
+    )
     plant, world = parts.plant, parts.plant.world
     world.set_quad_pose(np.array([0.3, -0.2, 1.4]), rpy_to_quat(0.1, -0.15, 0.7))
     world.set_car_pose(np.array([0.5, 0.1, 0.0]), 1.2)
