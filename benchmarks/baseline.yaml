@@ -1,5 +1,5 @@
 # Regression gate for `.ci/run`: `quadtrack bench scenarios/paper scenarios/hard scenarios/traffic scenarios/real
-# scenarios/landing scenarios/grasp --trials 5 --check benchmarks/baseline.yaml --require-all`. Every trial must
+# scenarios/landing scenarios/grasp scenarios/vision --trials 5 --check benchmarks/baseline.yaml --require-all`. Every trial must
 # end ok and meet every bound (the grasp scenarios' entries are written by hand from such a bench, in the same way;
 # their grasp bounds are the grasp issue's targets). Made by `python benchmarks/make_baseline.py RESULTS.jsonl` from such a bench: the bounds sit about
 # 30 % above the worst of five trials (the figure in each comment), so that a real regression fails and run-to-run
@@ -227,6 +227,57 @@ scenarios:
     grasp.attempts: {max: 2}    # most 1
     grasp.lifted_m: {min: 0.5}    # least 0.60 m
     grasp.held_s: {min: 3}    # least 9.5 s
+  # scenarios/vision (camera.kind: rendered; from 5 trials; README: Keeping the car in view)
+  vision-bridge:
+    tracking.pos_rmse_steady_m: {max: 0.105}    # worst 0.0776 m
+    tracking.pos_err_max_steady_m: {max: 0.40}    # worst 0.302 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 1}    # the bridge: worst 1
+    tracking.reacquire_s: {max: 2.2}    # worst 1.7 s (hidden for about 1.5 s)
+  vision-circle-2:
+    tracking.pos_rmse_steady_m: {max: 0.015}    # worst 0.0094 m
+    tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.018 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 0}    # worst 0
+  vision-low-turn:
+    tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0476 m
+    tracking.pos_err_max_steady_m: {max: 0.22}    # worst 0.168 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 0}    # worst 0
+  vision-stop-and-go:
+    tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0483 m
+    tracking.pos_err_max_steady_m: {max: 0.21}    # worst 0.160 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 0}    # worst 0
+  vision-straight-0.25:
+    tracking.pos_rmse_steady_m: {max: 0.020}    # worst 0.0120 m
+    tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.020 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 0}    # worst 0
+  vision-straight-0.75:
+    tracking.pos_rmse_steady_m: {max: 0.015}    # worst 0.0106 m
+    tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.021 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 0}    # worst 0
+  vision-straight-1.25:
+    tracking.pos_rmse_steady_m: {max: 0.015}    # worst 0.0112 m
+    tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.021 m
+    camera.rejected: {max: 2}    # worst 0
+    solver.not_solved: {max: 0}
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    tracking.losses: {max: 0}    # worst 0
 
 # Each combination of a leaderboard by its own thresholds (`.ci/run`: `quadtrack bench scenarios/paper scenarios/hard
 # scenarios/traffic scenarios/real --compare benchmarks/gate.yaml --trials 2 --check benchmarks/baseline.yaml

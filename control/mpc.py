@@ -99,9 +99,9 @@ class ViewGeometry:
     """What keeping the car in the down camera's picture takes: the picture's faces and the car's fiducial.
 
     The camera looks along the body's -z from ``camera_z_m`` (the body frame; negative: below the centre); each
-    face of its picture is a unit normal n (2,) in the body's x-y and the tangent of its half-angle, and the
+    face of its picture is a unit normal n (2,) in the body's x-y and its half-angle a (rad, see below), and the
     fiducial's centre (``marker_height_m`` above the car's origin) is in the picture, whole, while
-    ``n . b <= tan * h - margin_m`` for every face: b the fiducial's centre in the body frame (x-y), h the
+    ``n . b <= a * h - margin_m`` for every face: b the fiducial's centre in the body frame (x-y), h the
     camera's height above it, ``margin_m`` the fiducial's half diagonal and a quiet zone.
 
     Linearized (small tilt, ``LinearMPC``'s hover model), with R = Rz(yaw) R_tilt: b = Rz(yaw)^T (c - p) +

@@ -63,6 +63,7 @@ FIGURES: dict[str, Render | Recording] = {
     "recording_hard_circle_2.5.png": Recording("scenarios/hard/circle_2.5.yaml"),
     "recording_landing_14.png": Recording("scenarios/landing/straight_14.yaml"),
     "recording_grasp_8.png": Recording("scenarios/grasp/straight_8.yaml"),
+    "recording_vision_camera.png": Recording("scenarios/vision/straight_1.25.yaml"),
 }
 
 

@@ -319,8 +319,18 @@ def summary(m: dict[str, Any], rrd: Path | None, metrics_path: Path | None) -> s
         f"median {so['solve_ms_median'] or 0:.2f} ms, p99 {so['solve_ms_p99'] or 0:.2f} ms"
         if so["solves"]
         else "  solver      none (the controller solves no problem)",
-        f"  camera      {ca['measurements']} frames, {ca['dropped']} dropped, {ca['rejected']} rejected",
+        f"  camera      {ca['measurements']} frames, {ca['dropped']} dropped, {ca['rejected']} rejected"
+        + (
+            ""
+            if ca.get("in_view_fraction") is None
+            else f"; the car in the picture {100 * ca['in_view_fraction']:.1f} %"
+        ),
     ]
+    lost = tr.get("losses") or 0
+    if lost:  # the car lost: how often and how soon it was found again
+        again = "" if tr["reacquire_s"] is None else f", the longest reacquired after {tr['reacquire_s']:.2f} s"
+        end = "; lost at the end" if tr["lost_at_end"] else ""
+        lines.append(f"  lost        {lost} time{'s' if lost != 1 else ''}{again}{end}")
     algorithm = m.get("algorithm")
     if algorithm:  # which plugins flew it, when not quadtrack's defaults
         parts = algorithm["parts"]

@@ -110,6 +110,7 @@ class Plant:
         self._sensors: tuple[Sensor[object], ...] = (state_sensor, camera)
         self.scene: SceneDescription = describe(world.model)
         self.last_frame_outlier = False  # the truth about the frame delivered last step (a gross error injected)
+        self.camera_sampled = False  # the camera took a picture at the last observe (delivered or not)
         self._k = 0  # control steps done
         self._quad: QuadTruth | None = None  # the quad's state now, read once per control step
         self._state: StateMeasurement | None = None  # the state sensor's newest delivered measurement
@@ -189,6 +190,7 @@ class Plant:
         arrives now (if any), the newest state measurement, and the gear's contact switches."""
         t = self.time
         due = [s for s in self._sensors if s.next_sample_s <= t + _EPS]
+        self.camera_sampled = self.camera in due
         if due:
             sensed = self.world.sensed(t, self._quad_now())
             for sensor in due:
