@@ -233,7 +233,7 @@ scenarios:
     tracking.pos_err_max_steady_m: {max: 0.40}    # worst 0.302 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 1.000
     tracking.losses: {max: 1}    # the bridge: worst 1
     tracking.reacquire_s: {max: 2.2}    # worst 1.7 s (hidden for about 1.5 s)
   vision-circle-2:
@@ -241,42 +241,42 @@ scenarios:
     tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.018 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 0.995
     tracking.losses: {max: 0}    # worst 0
   vision-low-turn:
     tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0476 m
     tracking.pos_err_max_steady_m: {max: 0.22}    # worst 0.168 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 0.993
     tracking.losses: {max: 0}    # worst 0
   vision-stop-and-go:
     tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0483 m
     tracking.pos_err_max_steady_m: {max: 0.21}    # worst 0.160 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 1.000
     tracking.losses: {max: 0}    # worst 0
   vision-straight-0.25:
     tracking.pos_rmse_steady_m: {max: 0.020}    # worst 0.0120 m
     tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.020 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 1.000
     tracking.losses: {max: 0}    # worst 0
   vision-straight-0.75:
     tracking.pos_rmse_steady_m: {max: 0.015}    # worst 0.0106 m
     tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.021 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 1.000
     tracking.losses: {max: 0}    # worst 0
   vision-straight-1.25:
     tracking.pos_rmse_steady_m: {max: 0.015}    # worst 0.0112 m
     tracking.pos_err_max_steady_m: {max: 0.03}    # worst 0.021 m
     camera.rejected: {max: 2}    # worst 0
     solver.not_solved: {max: 0}
-    camera.in_view_fraction: {min: 0.99}    # issue 24's target (worst 0.993, the low turn)
+    camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 1.000
     tracking.losses: {max: 0}    # worst 0
 
 # Each combination of a leaderboard by its own thresholds (`.ci/run`: `quadtrack bench scenarios/paper scenarios/hard
@@ -758,7 +758,7 @@ combinations:
     traffic-highway-lane-change-14:
       tracking.pos_rmse_steady_m: {max: 0.080}    # worst 0.0591 m
       tracking.pos_err_max_steady_m: {max: 0.25}    # worst 0.187 m
-      camera.rejected: {max: 2}    # worst 0
+      camera.rejected: {max: 5}    # worst 0; 3 with the shim's calibrated range noise (camera.range_noise): this example keeps a fixed R
       solver.not_solved: {max: 0}
     traffic-random-brisk:
       tracking.pos_rmse_steady_m: {max: 0.080}    # worst 0.0595 m

@@ -88,7 +88,8 @@ class AutopilotConfig:
             camera towards it by tilting away from the chase).
         lost_after_s, search_climb_m, search_rate_mps: the recovery of a lost car: after ``lost_after_s`` without
             a frame the reference climbs by up to ``search_climb_m`` at ``search_rate_mps`` (a wider view) and
-            follows the car's prediction; from the next frame on it comes back down at the same rate.
+            follows the car's prediction; from the next frame on it comes back down at the same rate. Not during a
+            landing or a grasp (their planners have their own rule for a car not seen).
     """
 
     offset_m: Annotated[

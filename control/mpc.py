@@ -115,8 +115,15 @@ class ViewGeometry:
     26 degrees of pitch while it read 6 cm inside: the camera's depth to the car shrinks with the tilt (h cos(tilt)
     - b sin(tilt)), which the linear rows do not see.
 
-    The family holds a car in the picture; it does not bring one back: with the car more than ``release_m``
-    outside the picture at the current state the solve drops it (the reference's ``look_at``), since the
+    The rows are made at the model's heading and held over the horizon (as the hover model holds its heading):
+    a quad turning with the car at 1 rad/s sees its picture's faces turned by 0.6 rad at the horizon's end,
+    which matters only for a car far from the picture's centre.
+
+    The family holds a car in the picture; it does not bring one back: with the fiducial more than ``release_m``
+    outside the picture at the current state, as the rows read it (for a level quad that is about 5 cm before the
+    fiducial leaves the real picture: the rows are conservative), the solve drops it (the reference's
+    ``look_at``). Released later, at the real picture's edge, the paper's start delivered 157 frames of 200
+    instead of 191 and its solves took up to 2650 iterations. Bringing a car back is no job for it: the
     fastest way to swing the camera to a car ahead is to tilt back, away from it, and over a horizon of 0.3 s
     the MPC would rather do that than chase (measured: the paper's start, the car out of the picture, flipped the
     quad)."""
@@ -953,7 +960,10 @@ class LinearMPC:
         x = np.asarray(x, dtype=float)
         if disturbance is not None and not _finite(disturbance):
             disturbance = None
-        if not (_finite(x) and _reference_finite(reference)):
+        look_at = reference.look_at if self._sees else None
+        if look_at is not None and np.shape(look_at) != (self.P, 3):
+            raise ValueError(f"the reference's look_at has shape {np.shape(look_at)}, not ({self.P}, 3)")
+        if not (_finite(x) and _reference_finite(reference) and (look_at is None or _finite(look_at))):
             return self._fallback(x, "non-finite input", 0, t0)
         x_dev, ref, disturbance = self._prepare(x, reference, disturbance)
         q, lower, upper = self._step_vectors(x_dev, ref, disturbance)
@@ -1051,10 +1061,4 @@ def _finite(a: FloatArray) -> bool:
 
 
 def _reference_finite(ref: Reference) -> bool:
-    look_at = ref.look_at
-    return (
-        _finite(ref.positions)
-        and _finite(ref.velocities)
-        and _finite(ref.yaw)
-        and (look_at is None or _finite(look_at))
-    )
+    return _finite(ref.positions) and _finite(ref.velocities) and _finite(ref.yaw)

@@ -173,8 +173,9 @@ class Camera:
     """The camera shim, a ``quadtrack.contracts.Sensor``: a frame of the car's pose every ``control_per_camera``
     control periods, from the truth at that instant."""
 
-    def __init__(self, config: CameraConfig, rates: Rates, rng: np.random.Generator):
+    def __init__(self, config: CameraConfig, rates: Rates, rng: np.random.Generator, target_height_m: float = 0.0):
         self.config = config
+        self._target = np.array([0.0, 0.0, target_height_m])  # what it sees of the car: its fiducial, above it
         self._period = rates.control_per_camera * rates.control_dt
         self._every = rates.control_per_camera
         self._control_dt = rates.control_dt
@@ -231,7 +232,8 @@ class Camera:
         if self._lost(t, dropped):
             return
         c = self.config
-        variance = frame_variance(c.noise, c.range_noise, float(np.linalg.norm(car_position - truth.camera_position)))
+        seen = car_position + self._target - truth.camera_position
+        variance = frame_variance(c.noise, c.range_noise, float(np.linalg.norm(seen)))
         noise = unit_noise * np.sqrt(variance)
         z = np.empty(MEAS_DIM)
         if self.config.frame == "body":

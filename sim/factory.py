@@ -96,7 +96,7 @@ def build(
 
         camera: Camera = RenderedCamera(scenario.camera, rates, camera_rng, world)
     else:
-        camera = Camera(scenario.camera, rates, camera_rng)
+        camera = Camera(scenario.camera, rates, camera_rng, car_marker(world.model)[0])
     air = None if scenario.world.still else Air(scenario.world, air_rng)
     sensing = scenario.quad.sensing
     sensor = ExactStateSensor(rates.control_dt) if sensing is None else StateSensor(sensing, sensor_rng)

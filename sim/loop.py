@@ -440,8 +440,8 @@ class Stepper:
             self.stop("diverged" if why.kind == "lost" else "behind", f"{why.reason} at t = {t:.2f} s")
             return None
         self._obs = obs = plant.observe()
-        if (obs.frame is not None or plant.camera_sampled) and self.recorder.wants_images:
-            self.recorder.image(t)  # each picture taken, whether or not it delivers a frame (the car out of it)
+        if plant.camera_sampled and self.recorder.wants_images:
+            self.recorder.image(t)  # each picture when it is taken, whether or not it delivers a frame
         clock("camera")
         self._observed_at = time.perf_counter()
         return obs

@@ -57,18 +57,20 @@ class Tracking(_Part):
     pos_err_final_m: float | None = _f("m", "|e| at the last step")
     pos_bias_steady_m: float | None = _f("m", "norm of the mean error vector over the steady part (a steady offset)")
     settle_time_s: float | None = _f("s", f"first time after which |e| stays below {SETTLE_M:g} m (null: never)")
-    losses: int = _f(
+    losses: int | None = _f(
         "",
         f"times the car was lost: no camera frame taken for more than {LOST_AFTER_S:g} s after one (from the first "
-        "frame on, over the tracking part)",
-        default=0,
+        "frame on, over the tracking part; null: no run)",
+        default=None,
     )
     reacquire_s: float | None = _f(
         "s",
         "the longest time between the last frame before a loss and the first after it (null: none ended)",
         default=None,
     )
-    lost_at_end: bool = _f("", "the car was lost when the tracking part ended (a loss not reacquired)", default=False)
+    lost_at_end: bool | None = _f(
+        "", "the car was lost when the tracking part ended (a loss not reacquired; null: no run)", default=None
+    )
 
 
 class Estimation(_Part):
@@ -239,7 +241,7 @@ class Metrics(_Part):
     @classmethod
     def failed(cls, scenario: str, seed: int, reason: str, wall_time_s: float, world: WorldKind = "ideal") -> Metrics:
         """The record of a run that could not produce any metrics (an error inside it): status ``error``."""
-        nulls: dict[str, Any] = {name: None for name, f in Tracking.model_fields.items() if f.is_required()}
+        nulls: dict[str, Any] = {name: None for name in Tracking.model_fields}
         return cls(
             schema_version=SCHEMA_VERSION,
             scenario=scenario,

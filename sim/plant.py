@@ -43,11 +43,17 @@ class Picture:
     fov_deg: tuple[float, float]
     marker_height_m: float
     marker_side_m: float
+    cone_deg: float | None = None  # a shim's view cone (half-angle) instead: the car's origin inside it
 
     def sees(
         self, car_position: FloatArray, car_yaw: float, camera_position: FloatArray, camera_rotation: FloatArray
     ) -> bool:
-        """Whether all four corners of the fiducial are in front of the camera and inside its picture."""
+        """Whether all four corners of the fiducial are in front of the camera and inside its picture (with a
+        shim's view cone: whether the car's origin is inside the cone)."""
+        if self.cone_deg is not None:
+            ray = (car_position - camera_position) @ camera_rotation
+            distance = float(np.linalg.norm(ray))
+            return distance > 0.0 and -float(ray[2]) >= distance * math.cos(math.radians(self.cone_deg))
         c, s, h = math.cos(car_yaw), math.sin(car_yaw), self.marker_side_m / 2.0
         local = np.array([[h, h], [h, -h], [-h, -h], [-h, h]])
         corners = np.empty((4, 3))
@@ -119,7 +125,8 @@ class Plant:
         self._contact_height_m = self.scene.car_roof_m + 0.35
         width, height = camera.config.resolution_px
         fov = camera_fov_deg(world.model, width, height, camera.config.fov_deg)
-        self._picture = Picture(fov, *car_marker(world.model))
+        cone = camera.config.fov_half_angle_deg if camera.config.kind == "shim" else None
+        self._picture = Picture(fov, *car_marker(world.model), cone)
         self._place_car()
         if world.has_payload:  # on the pad's centre, the car's body moving with the truth from the start
             yaw_rate = car.program.inputs_at(0.0)[0]

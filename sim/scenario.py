@@ -291,6 +291,24 @@ class Scenario(Section):
         return self
 
     @model_validator(mode="after")
+    def _view_timing(self) -> Scenario:
+        """The car is held in view while frames come and searched for when they stop: both longer than the
+        camera's period (else an ordinary gap between frames lets go of the view, or starts a search)."""
+        period = 1.0 / self.rates_hz.camera
+        q = self.quad
+        if q.view_hold_s < period:
+            raise ValueError(
+                f"quad.view_hold_s ({q.view_hold_s:g} s) must be at least the camera's period ({period:g} s at "
+                f"{self.rates_hz.camera} Hz)"
+            )
+        if q.lost_after_s < 2.0 * period:
+            raise ValueError(
+                f"quad.lost_after_s ({q.lost_after_s:g} s) must be at least two camera periods ({2 * period:g} s "
+                f"at {self.rates_hz.camera} Hz)"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _offset_reachable(self) -> Scenario:
         """A tracking offset the quad can fly at: its feet above the car's roof wherever it can be over the car,
         above the MPC's floor and below its ceiling, and, with a view cone, with the car in view."""

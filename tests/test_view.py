@@ -8,11 +8,11 @@ import math
 
 import numpy as np
 import pytest
+from test_autopilot import AIRFRAME  # the MJCF airframe's numbers, written out (no MuJoCo)
 
 from quadtrack.builtins import view_geometry
 from quadtrack.camera import Camera, CameraConfig, frame_variance
 from quadtrack.contracts import (
-    Airframe,
     CameraFrame,
     Mounting,
     Observation,
@@ -38,16 +38,6 @@ from quadtrack.scenario import load_scenario
 DT = 0.02
 DOWN = ((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # assets/quadrotor.xml's quad_down: camera to body
 MOUNT = Mounting((0.0, 0.0, -0.05), DOWN, 0.1, 0.25)  # the default picture (106 x 90 deg) and fiducial
-AIRFRAME = Airframe(
-    mass_kg=1.2,
-    inertia_kgm2=np.array([0.00976, 0.00991, 0.01945]),
-    rotor_positions_m=np.array(
-        [[0.159, 0.159, 0.0], [0.159, -0.159, 0.0], [-0.159, -0.159, 0.0], [-0.159, 0.159, 0.0]]
-    ),
-    rotor_yaw_coeffs_m=np.array([-0.016, 0.016, -0.016, 0.016]),
-    thrust_min_n=np.zeros(4),
-    thrust_max_n=np.full(4, 6.0),
-)
 
 
 def test_the_linear_view_agrees_with_the_picture_where_it_is_sure() -> None:
@@ -78,10 +68,10 @@ def test_the_linear_view_agrees_with_the_picture_where_it_is_sure() -> None:
     assert inside > 300 and outside > 300
 
 
-def braking_run(view: bool) -> float:
+def braking_run(view: bool, **config: object) -> float:
     """The MPC on its own model: the quad at 3 m/s over a car that brakes at 4 m/s^2 to a stop; the largest
     linear view excess over the run (m, > 0: the car out of the picture)."""
-    config = MPCConfig()
+    config = MPCConfig(**config)  # type: ignore[arg-type]
     geometry = view_geometry(MOUNT, 1.0)
     if view:
         config = dataclasses.replace(config, view=geometry)
@@ -117,6 +107,58 @@ def test_the_view_family_keeps_a_braking_car_in_the_picture() -> None:
     the car leaves the picture by 10 cm and more (the linear rows' measure); with it, by 1 cm at most (soft)."""
     assert braking_run(view=False) > 0.08
     assert braking_run(view=True) < 0.03
+
+
+@pytest.mark.parametrize("config", [{"speed_limit_mps": 100.0}, {"position_weight": (500.0, 400.0, 500.0)}])
+def test_the_view_family_holds_when_each_heading_makes_the_matrices_again(config: dict[str, object]) -> None:
+    """With a speed limit or unequal x and y weights a new heading is not only turned axes: the matrices, and the
+    view's rows with them, are made again at it. The braking car stays in the picture the same way."""
+    assert braking_run(view=True, **config) < 0.03
+    assert braking_run(view=False, **config) > 0.08
+
+
+def test_the_view_is_let_go_once_the_car_is_at_the_pictures_edge() -> None:
+    """The family lets go of a car the rows read more than ``release_m`` outside the picture (a level quad 1 m
+    above the car: the fiducial's centre 0.6 m ahead, at the real picture's edge) and holds one 0.35 m ahead."""
+    view = view_geometry(MOUNT, 1.0)
+    x = np.zeros(STATE_DIM)
+    x[POS] = (0.0, 0.0, 1.0)
+    assert (
+        view.outside(x, 0.0, np.array([0.6, 0.0, 0.0])) > view.release_m > view.outside(x, 0.0, np.array([0.35, 0, 0]))
+    )
+    on = LinearMPC(AIRFRAME, dataclasses.replace(MPCConfig(), view=view), DT)
+    off = LinearMPC(AIRFRAME, MPCConfig(), DT)
+    ref = Reference(
+        np.tile([0.6, 0.0, 1.0], (on.P, 1)),
+        np.zeros((on.P, 3)),
+        np.zeros(on.P),
+        np.full(on.P, 0.3),
+        np.tile([0.6, 0.0, 0.0], (on.P, 1)),
+    )
+    np.testing.assert_allclose(on.solve(x, ref).wrench, off.solve(x, ref).wrench, atol=1e-3)
+    near = dataclasses.replace(ref, look_at=np.tile([0.35, 0.0, 0.0], (on.P, 1)))
+    assert not np.allclose(on.solve(x, near).wrench, off.solve(x, near).wrench, atol=1e-3)
+
+
+def test_keep_in_view_is_on_by_default_for_a_rendered_camera_only() -> None:
+    def view_of(*overrides: str) -> object:
+        controller = build(load_scenario(SCENARIOS / "paper" / "straight_1.25.yaml", list(overrides))).autopilot
+        return controller.controller.mpc.config.view  # type: ignore[attr-defined]
+
+    assert view_of() is None
+    assert view_of("camera.kind=rendered") is not None
+    assert view_of("mpc.keep_in_view=true") is not None
+    assert view_of("camera.kind=rendered", "mpc.keep_in_view=false") is None
+
+
+def test_a_view_hold_or_search_shorter_than_the_camera_period_is_refused() -> None:
+    from quadtrack.errors import ConfigError
+
+    paper = SCENARIOS / "paper" / "straight_1.25.yaml"
+    with pytest.raises(ConfigError, match=r"quad.view_hold_s \(0.35 s\) must be at least the camera's period"):
+        load_scenario(paper, ["rates_hz.camera=2"])
+    with pytest.raises(ConfigError, match=r"quad.lost_after_s"):
+        load_scenario(paper, ["quad.lost_after_s=0.15"])
 
 
 def test_the_view_family_is_off_without_a_point_to_keep_in_view() -> None:
@@ -210,5 +252,44 @@ def test_a_car_under_a_bridge_is_lost_once_and_reacquired() -> None:
     m = scenario_metrics(scenario, trace, outcome, scenario.label, scenario.seed).to_dict()
     assert m["status"] == "ok"
     assert m["tracking"]["losses"] == 1 and not m["tracking"]["lost_at_end"]
-    assert 1.4 <= m["tracking"]["reacquire_s"] <= 2.5
+    assert 1.4 <= m["tracking"]["reacquire_s"] <= 2.2
     assert m["camera"]["in_view_fraction"] >= 0.99
+
+
+def test_a_body_frames_covariance_is_turned_into_the_worlds_axes() -> None:
+    """The camera's covariance of a body frame (its own axes) reaches the estimator in the world's: R C R^T with R
+    the camera's orientation in the world, at the frame's capture time."""
+    ap = autopilot()
+    yaw = 0.6
+    state = StateMeasurement(0.0, np.array([0.0, 0.0, 1.0]), np.zeros(3), np.array([0.0, 0.0, yaw]), np.zeros(3))
+    ap.step(Observation(0.0, state, None))
+    own = np.diag([1.0, 4.0, 9.0, 16.0]) * 1e-4
+    _, r = ap._in_world(CameraFrame(0.0, np.array([0.1, 0.2, -0.7, 0.0]), "body", own))
+    assert r is not None
+    turn = quat_to_matrix(rpy_to_quat(0.0, 0.0, yaw)) @ np.array(DOWN)
+    np.testing.assert_allclose(r[0:3, 0:3], turn @ own[0:3, 0:3] @ turn.T, atol=1e-15)
+    assert r[3, 3] == own[3, 3] and not np.allclose(r[0:3, 0:3], own[0:3, 0:3])
+
+
+class _Frames:
+    """A trace's frames and clock, for the loss metrics."""
+
+    def __init__(self, taken: list[float], end: float) -> None:
+        self.meas_t = taken
+        self._t = np.arange(0.0, end + 1e-9, DT)
+
+    def view(self, name: str) -> np.ndarray:
+        assert name == "t"
+        return self._t
+
+
+def test_losses_are_gaps_of_more_than_a_second_between_frames() -> None:
+    from quadtrack.metrics import losses
+
+    every = [round(0.1 * k, 3) for k in range(11)]  # 0 .. 1 s
+    steady = _Frames(every + [round(1.0 + 0.1 * k, 3) for k in range(1, 40)], 4.9)
+    assert losses(steady, 246) == {"losses": 0, "reacquire_s": None, "lost_at_end": False}
+    gap = _Frames([*every, 2.0, 2.1, 3.6, 3.7], 3.7)  # exactly 1 s: not lost; 1.5 s: lost, reacquired
+    assert losses(gap, 186) == {"losses": 1, "reacquire_s": pytest.approx(1.5), "lost_at_end": False}
+    end = _Frames(every, 3.0)  # the last frame 2 s before the end
+    assert losses(end, 151) == {"losses": 1, "reacquire_s": None, "lost_at_end": True}

@@ -1,5 +1,6 @@
-# A low turn: the quad 0.8 m above the car (its camera 0.5 m above the fiducial, whose centre may then stray
-# 0.19 m along the picture's height and 0.26 m across before the fiducial leaves the picture); the car pulls away
+# A low turn: the quad 0.8 m above the car (its camera 0.5 m above the fiducial, whose centre may stray 0.38 m
+# along the picture's height before the fiducial leaves the picture; the view constraint holds it within 0.19 m
+# along it and 0.26 m across); the car pulls away
 # to 2 m/s and turns at 60 deg/s (2.1 m/s^2 sideways) one way and back. Without the view constraint
 # (mpc.keep_in_view: false) the quad's roll into the turn and its lag swing the car out of the picture.
 name: vision-low-turn
