@@ -146,7 +146,8 @@ class CameraCounts(_Part):
     in_view_fraction: float | None = _f(
         "",
         "fraction of the control steps from the first frame on (the tracking part) at which the car's fiducial was "
-        "whole inside the down camera's picture (the truth's geometry: whether or not it was hidden or detected)",
+        "whole inside the down camera's picture (the truth's geometry: whether or not it was hidden or detected; a "
+        "shim's view cone: the car's origin inside it)",
         default=None,
     )
 
