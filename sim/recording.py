@@ -385,6 +385,7 @@ def _static(rec: rr.RecordingStream, scene: SceneDescription, trace: Trace, imag
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     _shapes(rec, "world/quad", scene.quad_shapes)
     _shapes(rec, "world/car", scene.car_shapes)
+    _shapes(rec, "world/scene", scene.world_shapes)  # the occluders (world.occluders), if any
     # what the 3D view's eye follows: invisible, its bounding sphere sized so the eye starts EYE_DISTANCE_M away
     r = EYE_DISTANCE_M / 1.5
     rec.log("world/quad/eye", rr.Points3D([[-r, 0, 0], [r, 0, 0]], radii=0.0, colors=[[0, 0, 0, 0]]), static=True)

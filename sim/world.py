@@ -120,6 +120,7 @@ class SceneDescription:
     allocation: FloatArray  # (4, 4): wrench [Fz, tau] = allocation @ rotor thrusts
     gear_height_m: float = 0.0  # the centre of mass above the surface the quad stands on (its feet's bottom)
     pad_half_size_m: tuple[float, float] = (0.0, 0.0)  # the landing pad's half length and half width
+    world_shapes: tuple[GeomShape, ...] = ()  # the world body's visual geoms in the world frame (occluders)
 
     @property
     def rotor_labels(self) -> tuple[str, ...]:
@@ -143,6 +144,7 @@ def describe(model: mujoco.MjModel, scene_xml: Path = SCENE_XML) -> SceneDescrip
         allocation=read_airframe(model).allocation,
         gear_height_m=gear_height(model),
         pad_half_size_m=(float(model.geom(CAR_PAD).size[0]), float(model.geom(CAR_PAD).size[1])),
+        world_shapes=tuple(body_shapes(model, "world")),
     )
 
 

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from quadtrack.errors import ConfigError
-from quadtrack.paths import SCENE_XML
+from quadtrack.factory import build
+from quadtrack.paths import SCENARIOS, SCENE_XML
 from quadtrack.scenario import load_scenario
 from quadtrack.world import VISUAL_GROUP, World, load_model, remove_gripper
 
@@ -106,3 +107,34 @@ def test_a_bad_occluder_is_one_line_naming_its_key() -> None:
         message = str(err.value).strip()
         assert err.value.field is not None and err.value.field.startswith("world.occluders.0")
         assert "world.occluders" in message and says in message and "\n" not in message
+
+
+def test_the_recording_draws_the_occluders(tmp_path: Path, monkeypatch) -> None:
+    """A bridge is in the recording's 3D scene (``world/scene``) where it is in MuJoCo's, drawn as a box of its
+    size; a scene without one draws nothing there."""
+    import rerun as rr
+
+    from quadtrack.recording import RerunRecorder
+
+    logged: list[tuple[str, object]] = []
+    log = rr.RecordingStream.log
+
+    def spy(self, path, *entities, **kwargs):  # type: ignore[no-untyped-def]
+        logged.extend((path, e) for e in entities)
+        return log(self, path, *entities, **kwargs)
+
+    monkeypatch.setattr(rr.RecordingStream, "log", spy)
+    for name, expected in (("bridge.yaml", 1), ("straight_1.25.yaml", 0)):
+        logged.clear()
+        scenario = load_scenario(SCENARIOS / "vision" / name, ["duration_s=0.1", "camera.kind=shim"])
+        build(scenario).run(RerunRecorder(tmp_path / f"{name}.rrd", name))
+        boxes = [e for path, e in logged if path.startswith("world/scene/geoms/")]
+        assert len(boxes) == expected
+        if expected:
+            box = boxes[0]
+            assert isinstance(box, rr.Boxes3D)
+            arrays = {c.component_descriptor().component: c.as_arrow_array() for c in box.as_component_batches()}
+            half = next(v for k, v in arrays.items() if "half_sizes" in str(k)).to_pylist()[0]
+            centre = next(v for k, v in arrays.items() if "centers" in str(k)).to_pylist()[0]
+            np.testing.assert_allclose(half, [1.5, 2.0, 0.05], rtol=1e-6)
+            np.testing.assert_allclose(centre, [11.5, 0.0, 0.75], rtol=1e-6)
