@@ -54,7 +54,7 @@ from quadtrack.control.disturbance import CommandLog, DisturbanceObserver, Propa
 from quadtrack.control.grasp import GraspConfig, GraspPlan, GraspPlanner
 from quadtrack.control.landing import LandingConfig, LandingPlan, LandingPlanner
 from quadtrack.control.model import YAW, state_vector
-from quadtrack.geometry import quat_to_matrix, rpy_to_quat, wrap_angle
+from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
 from quadtrack.settings import Setting
 
 YawMode = Literal["follow", "hold"]
@@ -249,10 +249,7 @@ class Autopilot:
                 return z, None
             r = np.eye(4) * c.camera_noise
         else:  # the camera's own, in the world's axes
-            r = np.array(own, dtype=float)
-            r[0:3, 0:3] = to_world @ r[0:3, 0:3] @ to_world.T
-            r[0:3, 3] = to_world @ r[0:3, 3]
-            r[3, 0:3] = r[0:3, 3]
+            r = pose_covariance_turned(own, to_world)
         lever = z[0:3] - x[POS]
         att2 = c.own_attitude_sd_rad**2
         across = float(lever @ lever) * np.eye(3) - np.outer(lever, lever)  # [l]x [l]x^T

@@ -27,6 +27,7 @@ from typing import Annotated
 import numpy as np
 
 from quadtrack.contracts import Phase
+from quadtrack.control.landing import MissionPlanner, rise
 from quadtrack.geometry import FloatArray
 from quadtrack.settings import MAX_DURATION_S, Setting
 
@@ -102,43 +103,15 @@ class GraspPlan:
     centred: bool
 
 
-class GraspPlanner:
+class GraspPlanner(MissionPlanner):
     """The grasp phases of one flight. ``step`` once per control period, with the car estimated."""
 
     def __init__(self, config: GraspConfig, track_height_m: float, floor_height_m: float, dt: float, horizon: int):
+        super().__init__(config, config.contact_height_m, track_height_m, floor_height_m, dt, horizon)
         self.config = config
-        self.track_height = track_height_m
-        self.floor_height = floor_height_m  # the tracking floor above the car's origin
-        self.dt = dt
-        self._k: FloatArray = np.arange(1, horizon + 1, dtype=float) * dt
-        self.phase: Phase = "track"
-        self.attempts = 0
-        self._height = track_height_m  # the planned height now
-        self._aligned_since: float | None = None
-        self._at_end_since: float | None = None
         self._since: float = 0.0  # when the phase began
-        self._open_since: float | None = None
-        self._hold = False
         self._given_up = False  # a payload lost while carried is not gone after again
         self.misses: list[tuple[float, str]] = []  # (time, why) of each attempt that climbed away
-
-    def _end_height(self) -> float:
-        c = self.config
-        return c.contact_height_m - c.probe_m
-
-    def _descent(self, t_ahead: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Heights (and rates) along the descent from the planned height now, ``t_ahead`` later."""
-        c = self.config
-        h0, end = self._height, self._end_height()
-        slow = c.contact_height_m + c.slow_from_m
-        t_fast = max(0.0, (h0 - slow) / c.descent_speed_mps)
-        fast = t_ahead <= t_fast
-        heights = np.where(
-            fast, h0 - c.descent_speed_mps * t_ahead, min(h0, slow) - c.final_speed_mps * (t_ahead - t_fast)
-        )
-        heights = np.maximum(heights, end)
-        rates = np.where(fast, -c.descent_speed_mps, -c.final_speed_mps)
-        return heights, np.where(heights <= end, 0.0, rates)
 
     def _enter(self, phase: Phase, t: float) -> None:
         self.phase = phase
@@ -243,8 +216,7 @@ class GraspPlanner:
             return GraspPlan(self.phase, h, np.zeros(n), h - 0.05, True, True)
         if self.phase in ("lift", "climb"):
             speed = c.lift_speed_mps if self.phase == "lift" else c.climb_speed_mps
-            heights = np.minimum(self.track_height, self._height + speed * k)
-            rates = np.where(heights < self.track_height, speed, 0.0)
+            heights, rates = rise(self._height, self.track_height, speed, k)
             self._height = min(self.track_height, self._height + speed * self.dt)
             floors = np.minimum(self.floor_height, heights - 0.05)
             return GraspPlan(self.phase, heights, rates, floors, self.phase == "lift", True)

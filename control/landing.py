@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Protocol
 
 import numpy as np
 
@@ -87,6 +87,74 @@ class LandingConfig:
         return self.pad_height_m + self.gear_height_m
 
 
+def descent(
+    h0: float, contact_m: float, end_m: float, slow_from_m: float, speed_mps: float, final_mps: float, t: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Heights (and their rates) of a descent from ``h0`` at the times ``t`` from now: down at ``speed_mps`` to
+    ``slow_from_m`` above the contact height, then at ``final_mps`` to the end height ``end_m``, held there (a
+    landing's and a grasp's)."""
+    slow = contact_m + slow_from_m
+    t_fast = max(0.0, (h0 - slow) / speed_mps)
+    fast = t <= t_fast
+    heights = np.where(fast, h0 - speed_mps * t, min(h0, slow) - final_mps * (t - t_fast))
+    heights = np.maximum(heights, end_m)
+    rates = np.where(fast, -speed_mps, -final_mps)
+    return heights, np.where(heights <= end_m, 0.0, rates)
+
+
+def rise(h0: float, top_m: float, speed_mps: float, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Heights (and their rates) of a climb from ``h0`` at ``speed_mps`` to ``top_m`` at the times ``t`` from now,
+    held there (a landing's or a grasp's climb back, a grasp's lift)."""
+    heights = np.minimum(top_m, h0 + speed_mps * t)
+    return heights, np.where(heights < top_m, speed_mps, 0.0)
+
+
+class DescentConfig(Protocol):
+    """What a mission's descent is made of (``LandingConfig``, ``GraspConfig``)."""
+
+    @property
+    def slow_from_m(self) -> float: ...
+    @property
+    def descent_speed_mps(self) -> float: ...
+    @property
+    def final_speed_mps(self) -> float: ...
+    @property
+    def probe_m(self) -> float: ...
+
+
+class MissionPlanner:
+    """What a landing and a grasp planner share: the tracking and floor heights above the car's origin, the
+    horizon's instants, the phase, the attempts, the planned height now and the descent to the contact height
+    (``contact_height_m``: the feet on the pad, the gripper on the payload) and ``probe_m`` below it."""
+
+    def __init__(
+        self, config: DescentConfig, contact_height_m: float, track_height_m: float, floor_height_m: float, dt: float,
+        horizon: int,
+    ) -> None:  # fmt: skip
+        self._descent_config = config
+        self._contact_m = contact_height_m
+        self.track_height = track_height_m
+        self.floor_height = floor_height_m  # the tracking floor above the car's origin
+        self.dt = dt
+        self._k: FloatArray = np.arange(1, horizon + 1, dtype=float) * dt
+        self.phase: Phase = "track"
+        self.attempts = 0
+        self._height = track_height_m  # the planned height now
+        self._aligned_since: float | None = None
+        self._at_end_since: float | None = None
+        self._open_since: float | None = None
+        self._hold = False
+
+    def _end_height(self) -> float:
+        return self._contact_m - self._descent_config.probe_m
+
+    def _descent(self, t_ahead: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Heights (and their rates) along the descent from the planned height now, ``t_ahead`` later (``descent``)."""
+        c = self._descent_config
+        h = self._height, self._contact_m, self._end_height(), c.slow_from_m
+        return descent(*h, c.descent_speed_mps, c.final_speed_mps, t_ahead)
+
+
 @dataclass(frozen=True, eq=False)
 class LandingPlan:
     """One step's plan: the phase, the quad's height above the car's origin at the horizon's instants (P,)
@@ -99,42 +167,13 @@ class LandingPlan:
     idle: bool
 
 
-class LandingPlanner:
+class LandingPlanner(MissionPlanner):
     """The landing phases of one flight. ``step`` once per control period, with the car estimated."""
 
     def __init__(self, config: LandingConfig, track_height_m: float, floor_height_m: float, dt: float, horizon: int):
+        super().__init__(config, config.touchdown_height_m, track_height_m, floor_height_m, dt, horizon)
         self.config = config
-        self.track_height = track_height_m
-        self.floor_height = floor_height_m  # the tracking floor above the car's origin
-        self.dt = dt
-        self._k: FloatArray = np.arange(1, horizon + 1, dtype=float) * dt
-        self.phase: Phase = "track"
-        self.attempts = 0
-        self._height = track_height_m  # the planned height now
-        self._aligned_since: float | None = None
         self._touching = 0
-        self._open_since: float | None = None
-        self._hold = False
-        self._at_end_since: float | None = None
-
-    def _end_height(self) -> float:
-        c = self.config
-        return c.touchdown_height_m - c.probe_m
-
-    def _descent(self, t_ahead: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Heights (and their rates) along the descent from the planned height now, ``t_ahead`` later: down at
-        the descent speed to ``slow_from_m`` above touchdown, then at the final speed to the end height."""
-        c = self.config
-        h0, end = self._height, self._end_height()
-        slow = c.touchdown_height_m + c.slow_from_m
-        t_fast = max(0.0, (h0 - slow) / c.descent_speed_mps)
-        fast = t_ahead <= t_fast
-        heights = np.where(
-            fast, h0 - c.descent_speed_mps * t_ahead, min(h0, slow) - c.final_speed_mps * (t_ahead - t_fast)
-        )
-        heights = np.maximum(heights, end)
-        rates = np.where(fast, -c.descent_speed_mps, -c.final_speed_mps)
-        return heights, np.where(heights <= end, 0.0, rates)
 
     def step(
         self,
@@ -211,8 +250,7 @@ class LandingPlanner:
             h = np.full(n, c.touchdown_height_m)
             return LandingPlan(self.phase, h, np.zeros(n), h - 0.05, True)
         if self.phase == "climb":
-            heights = np.minimum(self.track_height, self._height + c.climb_speed_mps * k)
-            rates = np.where(heights < self.track_height, c.climb_speed_mps, 0.0)
+            heights, rates = rise(self._height, self.track_height, c.climb_speed_mps, k)
             self._height = min(self.track_height, self._height + c.climb_speed_mps * self.dt)
             return LandingPlan(self.phase, heights, rates, np.minimum(self.floor_height, heights - 0.05), False)
         h = np.full(n, self.track_height)

@@ -152,11 +152,11 @@ class ViewGeometry:
             raise ValueError("the view constraint needs a camera looking straight down the body's -z")
         faces = []
         for axis, fov in ((0, fov_deg[0]), (1, fov_deg[1])):
-            tan = math.radians(fov) / 2.0  # the half-angle itself, not its tangent: see the class's docstring
+            half = math.radians(fov) / 2.0  # the half-angle itself, not its tangent: see the class's docstring
             for sign in (1.0, -1.0):
                 n = sign * rot[0:2, axis]
                 n = n / np.linalg.norm(n)
-                faces.append((float(n[0]), float(n[1]), tan))
+                faces.append((float(n[0]), float(n[1]), half))
         margin = marker_side_m / math.sqrt(2.0) + 0.03  # the fiducial's half diagonal and a 3 cm quiet zone
         return cls(tuple(faces), margin, camera_z_m, marker_height_m, height_m)
 
@@ -172,10 +172,10 @@ class ViewGeometry:
         limit (faces,): weights . state <= weights[0:3] . car + constant."""
         c, s = math.cos(yaw), math.sin(yaw)
         weights, constants = [], []
-        for nx, ny, tan in self.faces:
+        for nx, ny, half in self.faces:
             wx, wy = c * nx - s * ny, s * nx + c * ny  # the face's normal in the world's x-y
-            weights.append((-wx, -wy, -tan, -self.height_m * ny, self.height_m * nx))
-            constants.append(tan * (self.camera_z_m - self.marker_height_m) - self.margin_m)
+            weights.append((-wx, -wy, -half, -self.height_m * ny, self.height_m * nx))
+            constants.append(half * (self.camera_z_m - self.marker_height_m) - self.margin_m)
         return np.array(weights), np.array(constants)
 
 
@@ -938,13 +938,7 @@ class LinearMPC:
         # each reference heading on the branch nearest the current heading (a horizon never turns by pi),
         # then relative to the model's heading
         ref_yaw = add_wrapped(x_dev[YAW], np.asarray(reference.yaw, dtype=float) - yaw)
-        positions = reference.positions
-        reach = self.config.max_position_error_m
-        if reach is not None:
-            error = positions[0] - x[POS]
-            distance = math.sqrt(float(error @ error))
-            if distance > reach:
-                positions = positions - (1.0 - reach / distance) * error
+        positions = within_reach(reference.positions, x[POS], self.config.max_position_error_m)
         look_at = reference.look_at if self._sees else None  # where the car is: never pulled towards the quad
         view = self.config.view
         if look_at is not None and view is not None and view.outside(x, yaw, look_at[0]) > view.release_m:
@@ -1052,6 +1046,16 @@ class LinearMPC:
         q, _, _ = self._vectors(x_dev, ref)
         h = self._m.hessian[: self.n_u, : self.n_u]
         return np.asarray(np.linalg.solve(h, -q[: self.n_u]), dtype=float)
+
+
+def within_reach(positions: FloatArray, position: FloatArray, reach: float | None) -> FloatArray:
+    """A reference's positions (P, 3) moved towards the quad at ``position``, all steps alike, so that its first
+    is at most ``reach`` from it (``MPCConfig.max_position_error_m``; ``None``: as given)."""
+    if reach is None:
+        return positions
+    error = positions[0] - position
+    distance = math.sqrt(float(error @ error))
+    return positions - (1.0 - reach / distance) * error if distance > reach else positions
 
 
 def _finite(a: FloatArray) -> bool:

@@ -71,7 +71,7 @@ from quadtrack.contracts import (
     FloatArray,
     Reference,
 )
-from quadtrack.control.mpc import SOFT_FAMILIES, MPCConfig
+from quadtrack.control.mpc import SOFT_FAMILIES, MPCConfig, within_reach
 from quadtrack.control.qp import INFINITY, INTERRUPTED, OSQPSettings, QPSolver, make_solver
 
 _clock = time.thread_time  # the thread's CPU time, as the LMPC reports it
@@ -665,12 +665,7 @@ class NMPCController:
     def _state_linear(self, x0: FloatArray, ref: Reference, x_pred: FloatArray) -> FloatArray:
         """q over the states (N, n): the tracked outputs of x_bar at the nodes against the reference."""
         positions = np.asarray(ref.positions, dtype=float)[self._ref_idx]
-        reach = self.config.max_position_error_m
-        if reach is not None:
-            error = positions[0] - x0[POS]
-            distance = math.sqrt(float(error @ error))
-            if distance > reach:
-                positions = positions - (1.0 - reach / distance) * error
+        positions = within_reach(positions, x0[POS], self.config.max_position_error_m)
         out = np.zeros((self.N, self.n))
         out[:, 0:3] = x_pred[:, 0:3] - positions
         out[:, 3:6] = x_pred[:, 3:6] - np.asarray(ref.velocities, dtype=float)[self._ref_idx]

@@ -91,12 +91,13 @@ def build(
         car_rng,
         scenario.car.limits(),
     )
+    marker_height, marker_side = car_marker(world.model)
     if scenario.camera.kind == "rendered":
         from quadtrack.vision import RenderedCamera  # OpenCV: the [vision] extra
 
         camera: Camera = RenderedCamera(scenario.camera, rates, camera_rng, world)
     else:
-        camera = Camera(scenario.camera, rates, camera_rng, car_marker(world.model)[0])
+        camera = Camera(scenario.camera, rates, camera_rng, marker_height)
     air = None if scenario.world.still else Air(scenario.world, air_rng)
     sensing = scenario.quad.sensing
     sensor = ExactStateSensor(rates.control_dt) if sensing is None else StateSensor(sensing, sensor_rng)
@@ -109,7 +110,6 @@ def build(
     nominal = AirframeChanges(rotor_time_constant_s=scenario.quad.rotor_time_constant_s)
     airframe = read_airframe(load_model(rates.physics_hz, changes=nominal))
     scene = plant.scene
-    marker_height, marker_side = car_marker(world.model)
     mounting = Mounting(
         camera_position_body_m=tuple(float(c) for c in scene.camera_position_body_m),  # type: ignore[arg-type]
         camera_rotation_body=tuple(tuple(float(c) for c in row) for row in scene.camera_rotation_body),  # type: ignore[misc]

@@ -115,3 +115,13 @@ def yaws_to_quats(yaws: np.ndarray) -> FloatArray:
 def matrices_to_quats(matrices: np.ndarray) -> FloatArray:
     """(N, 4) quaternions wxyz of (N, 3, 3) rotation matrices."""
     return np.asarray(Rotation.from_matrix(np.asarray(matrices, dtype=float)).as_quat(scalar_first=True))
+
+
+def pose_covariance_turned(covariance: FloatArray, rotation: FloatArray) -> FloatArray:
+    """A pose's covariance (4, 4) on ``[x y z yaw]`` with its position turned by ``rotation`` (3, 3): R C R^T on
+    the position, R c on its cross terms with the heading, the heading's own as it is (a new array)."""
+    out = np.array(covariance, dtype=float)
+    out[0:3, 0:3] = rotation @ out[0:3, 0:3] @ rotation.T
+    out[0:3, 3] = rotation @ out[0:3, 3]
+    out[3, 0:3] = out[0:3, 3]
+    return out

@@ -66,7 +66,7 @@ from quadtrack.contracts import (
 )
 from quadtrack.control.model import state_vector
 from quadtrack.control.rates import RateGains, ctbr_wrench
-from quadtrack.geometry import quat_to_matrix, rpy_to_quat, wrap_angle
+from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
 from quadtrack.loop import Recorder, Stepper, Trace
 from quadtrack.metrics import scenario_metrics
 from quadtrack.scenario import Scenario, load_scenario
@@ -417,11 +417,7 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         out = np.empty(4)
         out[0:3] = camera + to_world @ z[0:3]
         out[3] = wrap_angle(float(s.rpy_rad[2]) + float(z[3]))
-        if noise is not None:
-            noise[0:3, 0:3] = to_world @ noise[0:3, 0:3] @ to_world.T
-            noise[0:3, 3] = to_world @ noise[0:3, 3]
-            noise[3, 0:3] = noise[0:3, 3]
-        return out, noise
+        return out, None if noise is None else pose_covariance_turned(noise, to_world)
 
     def _effort(self, thrusts_n: FloatArray) -> float:
         """The mean over the rotors of ((thrust - hover thrust) / the rotor's range)^2."""

@@ -13,6 +13,7 @@ Nothing here knows the autopilot's parts: the plant imports neither ``quadtrack.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -54,20 +55,24 @@ class Picture:
             ray = (car_position - camera_position) @ camera_rotation
             distance = float(np.linalg.norm(ray))
             return distance > 0.0 and -float(ray[2]) >= distance * math.cos(math.radians(self.cone_deg))
-        c, s, h = math.cos(car_yaw), math.sin(car_yaw), self.marker_side_m / 2.0
-        local = np.array([[h, h], [h, -h], [-h, -h], [-h, h]])
-        corners = np.empty((4, 3))
-        corners[:, 0] = car_position[0] + c * local[:, 0] - s * local[:, 1]
-        corners[:, 1] = car_position[1] + s * local[:, 0] + c * local[:, 1]
-        corners[:, 2] = car_position[2] + self.marker_height_m
-        seen = (corners - camera_position) @ camera_rotation  # in the camera's frame (x right, y up, along -z)
+        c, s = math.cos(car_yaw), math.sin(car_yaw)
+        seen = np.empty((4, 3))  # the corners relative to the camera, world axes ...
+        seen[:, 0:2] = self._corners @ np.array([[c, s], [-s, c]]) + (car_position[0:2] - camera_position[0:2])
+        seen[:, 2] = car_position[2] + self.marker_height_m - camera_position[2]
+        seen = seen @ camera_rotation  # ... in the camera's frame (x right, y up, looking along -z)
         depth = -seen[:, 2]
-        tan_x, tan_y = (math.tan(math.radians(f) / 2.0) for f in self.fov_deg)
-        return bool(
-            np.all(depth > 0.0)
-            and np.all(np.abs(seen[:, 0]) <= tan_x * depth)
-            and np.all(np.abs(seen[:, 1]) <= tan_y * depth)
-        )
+        return bool((depth > 0.0).all() and (np.abs(seen[:, 0:2]) <= self._tans * depth[:, None]).all())
+
+    @functools.cached_property
+    def _corners(self) -> FloatArray:
+        """The fiducial's corners (4, 2) in the car's x-y."""
+        h = self.marker_side_m / 2.0
+        return np.array([[h, h], [h, -h], [-h, -h], [-h, h]])
+
+    @functools.cached_property
+    def _tans(self) -> FloatArray:
+        """The tangents of the picture's horizontal and vertical half-angles."""
+        return np.array([math.tan(math.radians(f) / 2.0) for f in self.fov_deg])
 
 
 @dataclass(frozen=True, eq=False)
