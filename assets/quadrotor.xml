@@ -98,6 +98,12 @@
     </body>
   </worldbody>
 
+  <custom>
+    <!-- k_f: each rotor's thrust per rotor speed squared, N / (rad/s)^2 (T = k_f w^2; assets/README.md), for a
+         mixer that speaks rotor speeds (Airframe.rotor_thrust_coeff); nothing simulated reads it -->
+    <numeric name="rotor_thrust_coeff" data="1.42e-5"/>
+  </custom>
+
   <actuator>
     <!-- gear = [force (3), torque (3)] in the site frame: unit thrust along z and the propeller's reaction
          yaw moment k = 0.016 N m per N. Front-left and rear-right spin counter-clockwise seen from above

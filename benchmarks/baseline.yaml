@@ -243,6 +243,13 @@ scenarios:
     solver.not_solved: {max: 0}
     camera.in_view_fraction: {min: 0.99}    # issue 24's target; worst 0.995
     tracking.losses: {max: 0}    # worst 0
+  vision-hidden-circle:    # written by hand from 5 trials; acquire_s and the RMSE: issue 33's targets
+    tracking.acquire_s: {max: 5.0}    # worst 3.5 s (the search begins 1 s in)
+    tracking.pos_rmse_steady_m: {max: 0.06}    # worst 0.0107 m
+    tracking.pos_err_max_steady_m: {max: 0.04}    # worst 0.027 m
+    camera.rejected: {max: 3}    # worst 2
+    solver.not_solved: {max: 0}
+    tracking.losses: {max: 0}    # worst 0
   vision-low-turn:
     tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0476 m
     tracking.pos_err_max_steady_m: {max: 0.22}    # worst 0.168 m

@@ -1,12 +1,17 @@
-"""Rotor allocation: the 4x4 map between the body wrench [Fz, tau_x, tau_y, tau_z] and the rotor thrusts, and a
-``Command`` (either) turned into the rotor thrusts to apply."""
+"""Rotor allocation (mixing): the 4x4 map between the body wrench [Fz, tau_x, tau_y, tau_z] and the rotor thrusts,
+and a ``Command`` (either) turned into the rotor thrusts to apply. Part of quadtrack's documented API
+(``quadtrack.contracts.PUBLIC_MODULES``; numpy and ``quadtrack.contracts`` only): a controller that speaks rotor
+thrusts mixes its wrench here, one that speaks rotor speeds converts them with the ``Airframe``
+(``rotor_speeds``, ``rotor_thrusts``).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from quadtrack.contracts import Airframe, Command
-from quadtrack.geometry import FloatArray
+from quadtrack.contracts import Airframe, Command, FloatArray
+
+__all__ = ["Allocator"]
 
 
 class Allocator:

@@ -7,10 +7,15 @@ arrived) and its own state measurement. It never sees the simulator or the truth
    (``control.disturbance.Propagator``), and with offset-free tracking updates its disturbance estimate;
 2. turns a camera frame seen in its camera's frame into a world pose with its own state estimate at the
    frame's capture time (``camera.frame: body``);
-3. runs car estimator -> predictor -> reference (the car's predicted path + the tracking offset) -> controller
+3. runs car estimator -> predictor -> reference (the car's predicted path + the tracking offset) -> controller;
+   the reference carries, beside the positions, velocities and headings at the controller's horizon times, the
+   accelerations and heading rates there (the predictor's own when its ``Prediction`` has them, else finite
+   differences of the velocities and headings over the horizon times) and the point to track now
+   (``Reference.now``: the first instant carried back to now by its velocity, acceleration and heading rate)
 
 and returns the controller's command with a typed ``StepLog`` of what it decided. Before the car's first frame it
-holds the position and heading of its first state measurement.
+holds the position and heading of its first state measurement; with a camera that has a field of view it searches
+for the car once none has come for ``lost_after_s`` (``control.acquisition``).
 
 Its parts are any ``CarEstimator``, ``Predictor`` and ``Controller`` (``quadtrack.contracts``): it uses nothing of
 them but those Protocols. What it needs to know of the quad itself (its mass, the hover wrench, the rotors'
@@ -33,27 +38,34 @@ from quadtrack.contracts import (
     VEL,
     Airframe,
     CameraFrame,
+    CarEstimate,
     CarEstimator,
     Command,
     Controller,
     ControllerReport,
     FlightState,
     FloatArray,
+    IncompatibleEstimate,
     Lap,
+    Mission,
+    MissionInput,
     Observation,
     Phase,
     Prediction,
     Predictor,
     Reference,
+    ReferencePoint,
     StateMeasurement,
     StepLog,
     no_lap,
 )
+from quadtrack.control.acquisition import SearchPattern
 from quadtrack.control.allocation import Allocator
-from quadtrack.control.disturbance import CommandLog, DisturbanceObserver, Propagator
-from quadtrack.control.grasp import GraspConfig, GraspPlan, GraspPlanner
-from quadtrack.control.landing import LandingConfig, LandingPlan, LandingPlanner
-from quadtrack.control.model import YAW, state_vector
+from quadtrack.control.disturbance import OBSERVER_TIME_CONSTANT_S, CommandLog, DisturbanceObserver, Propagator
+from quadtrack.control.grasp import GraspConfig, GraspPlanner
+from quadtrack.control.landing import LandingConfig, LandingPlanner
+from quadtrack.control.missions import GraspMission, LandMission, TrackMission
+from quadtrack.control.model import RELINEARIZE_DEG, YAW, state_vector
 from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
 from quadtrack.settings import Setting
 
@@ -90,6 +102,15 @@ class AutopilotConfig:
             a frame the reference climbs by up to ``search_climb_m`` at ``search_rate_mps`` (a wider view) and
             follows the car's prediction; from the next frame on it comes back down at the same rate. Not during a
             landing or a grasp (their planners have their own rule for a car not seen).
+        acquire_fov_deg, acquire_climb_m, acquire_rate_mps, acquire_speed_mps: the search for a car not seen yet
+            (``control.acquisition``), for a camera with a field of view (its full angles, horizontal and
+            vertical; ``None``: a camera that sees the car anywhere, and the quad holds its start until the first
+            frame): with no frame ``lost_after_s`` after the start, the reference climbs by ``acquire_climb_m`` at
+            ``acquire_rate_mps`` and flies an expanding square centred on the start at ``acquire_speed_mps``; from
+            the first frame on it tracks the car and comes down from the climbed height at ``search_rate_mps``.
+        acquire_prior: the name of a sensor whose messages (``Observation.messages``) carry a coarse position of the
+            car, ``position_m`` (3,): before the first frame the quad climbs as it would to search, at once, and flies
+            over the newest such position instead of the square (``None``: no prior).
     """
 
     offset_m: Annotated[
@@ -103,14 +124,14 @@ class AutopilotConfig:
         bool,
         Setting("", "estimate a constant force disturbance and shift the MPC's target to cancel it"),
     ] = True
-    observer_time_constant_s: float = 0.5
+    observer_time_constant_s: float = OBSERVER_TIME_CONSTANT_S
     camera_position_body_m: tuple[float, float, float] = (0.0, 0.0, -0.05)
     camera_rotation_body: tuple[tuple[float, float, float], ...] = field(
         default=((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # assets/quadrotor.xml's quad_down
     )
     landing: LandingConfig | None = None
     grasp: GraspConfig | None = None
-    relinearize_deg: float = 3.0
+    relinearize_deg: float = RELINEARIZE_DEG
     camera_noise: float = 1.0e-4
     own_position_sd_m: float = 0.0
     own_attitude_sd_rad: float = 0.0
@@ -132,6 +153,18 @@ class AutopilotConfig:
         float,
         Setting("m/s", "how fast it climbs while the car is lost, and comes back down once a frame is in", gt=0),
     ] = 0.5
+    acquire_fov_deg: tuple[float, float] | None = None
+    acquire_climb_m: float = 2.0
+    acquire_rate_mps: float = 1.0
+    acquire_speed_mps: float = 2.0
+    acquire_prior: Annotated[
+        str | None,
+        Setting(
+            "",
+            "a sensor of `sensors` whose messages carry the car's coarse position `position_m` (a GPS-like tracker): "
+            "before the first frame the quad climbs and flies over its newest one (none: no prior)",
+        ),
+    ] = None
 
     @property
     def floor_above_car_m(self) -> float:
@@ -150,6 +183,7 @@ class Autopilot:
         controller: Controller,
         airframe: Airframe,
         control_dt: float,
+        mission: Mission | None = None,
     ) -> None:
         self.config = config
         self.estimator = estimator
@@ -160,6 +194,9 @@ class Autopilot:
         self._offset = np.array(config.offset_m, dtype=float)
         self._horizon_times = np.array(controller.horizon_times, dtype=float)
         self._steps = self._horizon_times.size
+        self._rate = rate_matrix(self._horizon_times)  # d/dt over the horizon's instants, as a matrix
+        self._needs = tuple(getattr(predictor, "needs", ()) or ())  # what the predictor reads of an estimate
+        self._layout_seen: object = _UNSEEN  # the estimate layout last checked against the predictor's needs
         self._hold: Reference | None = None
         self._hold_yaw = 0.0
         self._propagator = Propagator(airframe)
@@ -171,20 +208,14 @@ class Autopilot:
         self._states: deque[tuple[float, FloatArray]] = deque(maxlen=64)  # (t, the state flown on)
         self._camera_position = np.array(config.camera_position_body_m, dtype=float)
         self._camera_rotation = np.array(config.camera_rotation_body, dtype=float)
-        self._landing = (
-            None
-            if config.landing is None
-            else LandingPlanner(config.landing, config.offset_m[2], config.floor_above_car_m, control_dt, self._steps)
-        )
-        self._grasp = (
-            None
-            if config.grasp is None
-            else GraspPlanner(config.grasp, config.offset_m[2], config.floor_above_car_m, control_dt, self._steps)
-        )
+        self.mission: Mission = mission if mission is not None else default_mission(config, control_dt, self._steps)
         self._last_frame_t = -np.inf
         self._control_dt = control_dt
         self._search_m = 0.0  # how far above its tracking height the quad looks for a lost car now
         self._lost = False
+        self._t0 = 0.0  # the first step's time
+        self._pattern: SearchPattern | None = None  # the search for a car not seen yet, once begun
+        self._prior: FloatArray | None = None  # the newest coarse position of the car before its first frame
 
     @property
     def horizon_times(self) -> FloatArray:
@@ -193,14 +224,6 @@ class Autopilot:
     @property
     def mode_names(self) -> tuple[str, ...]:
         return self.estimator.mode_names
-
-    @property
-    def landing(self) -> LandingPlanner | None:
-        return self._landing
-
-    @property
-    def grasp(self) -> GraspPlanner | None:
-        return self._grasp
 
     @property
     def disturbance(self) -> FloatArray:
@@ -216,7 +239,7 @@ class Autopilot:
         else:
             x = state_vector(measured.position_m, measured.velocity_mps, measured.rpy_rad, measured.body_rates_rps)
         yaw = self._lin_yaw
-        standing = self._landing is not None and self._landing.phase == "landed"  # the pad holds it: no push
+        standing = self.mission.phase == "landed"  # the pad holds it: no push
         if self._observer is not None and last is not None and measured.t > last[0].t and not standing:
             pieces = self._commands.pieces(last[0].t, measured.t)
             predicted = self._propagator.propagate(last[1], yaw, pieces, self._observer.estimate)
@@ -259,8 +282,106 @@ class Autopilot:
 
     @property
     def searching(self) -> bool:
-        """Whether the car is lost now: the quad has had no frame for ``lost_after_s`` (before the first: holding)."""
+        """Whether the car is lost now: the quad has had no frame for ``lost_after_s`` (before the first: holding,
+        or with a camera that has a field of view searching from ``lost_after_s`` after the start)."""
         return self._lost
+
+    def _before_first_frame(self, t: float) -> Reference:
+        """The reference before the car's first frame: the start held; with a camera that has a field of view
+        (``acquire_fov_deg``) and no frame ``lost_after_s`` after the start, the search (``control.acquisition``)."""
+        c, hold = self.config, self._hold
+        assert hold is not None
+        if self._prior is not None:  # over the car's coarse position, climbing from the first of them
+            below = -float(self._camera_position[2])
+            fov = c.acquire_fov_deg or (90.0, 90.0)
+            start = np.array([self._prior[0], self._prior[1], hold.positions[0][2]])
+            t0 = self._pattern.t0 if self._pattern is not None else t
+            self._pattern = SearchPattern.of_camera(
+                start, self._hold_yaw, t0, fov, below, c.car_roof_m, c.acquire_climb_m, c.acquire_rate_mps, 0.0
+            )
+            self._lost = True
+            return self._pattern.reference(t, self._horizon_times)
+        if c.acquire_fov_deg is None or t - self._t0 <= c.lost_after_s + 1e-9:
+            return hold
+        if self._pattern is None:
+            below = -float(self._camera_position[2])  # the camera below the quad's centre, level
+            self._pattern = SearchPattern.of_camera(
+                hold.positions[0], self._hold_yaw, t, c.acquire_fov_deg, below, c.car_roof_m,
+                c.acquire_climb_m, c.acquire_rate_mps, c.acquire_speed_mps,
+            )  # fmt: skip
+        self._lost = True
+        return self._pattern.reference(t, self._horizon_times)
+
+    def _check_layout(self, estimate: CarEstimate) -> None:
+        """The first estimate (and any of a new layout) against what the predictor reads of it (``needs``): an
+        estimate it cannot use ends the run in one line naming the estimator (``quadtrack.plugins``' guard)."""
+        problem = estimate.layout_problem(self._needs) if self._needs else None
+        if problem is not None:
+            spec = getattr(self.predictor, "spec", None)
+            who = spec.describe() if spec is not None and hasattr(spec, "describe") else "the predictor"
+            message = f"its estimates cannot be used by {who}: {problem}"
+            refuse = getattr(self.estimator, "refuse", None)  # a guarded estimator names itself
+            if callable(refuse):
+                refuse(message)
+            raise IncompatibleEstimate(f"the car estimator: {message}")
+        self._layout_seen = estimate.layout
+
+    def _reference(
+        self,
+        pred: Prediction,
+        positions: FloatArray,
+        velocities: FloatArray,
+        yaw: FloatArray,
+        floor: FloatArray,
+        t: float,
+    ) -> Reference:
+        """The reference on the prediction, with its accelerations and heading rates (the prediction's, else by
+        finite differences; a mission's vertical rates' by finite differences) and its point now."""
+        if pred.accelerations is None:
+            accelerations = self._rate @ velocities
+        elif velocities is pred.velocities:
+            accelerations = np.asarray(pred.accelerations, dtype=float)
+        else:
+            accelerations = pred.accelerations + self._rate @ (velocities - pred.velocities)
+        follow = self.config.yaw == "follow"
+        rates = np.asarray(pred.yaw_rates, dtype=float) if follow and pred.yaw_rates is not None else self._rate @ yaw
+        now = self._now(positions, velocities, accelerations, yaw, rates)
+        return Reference(positions, velocities, yaw, floor, self._look_at(t, pred), accelerations, rates, now)
+
+    def _completed(self, ref: Reference) -> Reference:
+        """A reference without feedforward given its accelerations, heading rates (finite differences) and point
+        now."""
+        velocities, yaw = np.asarray(ref.velocities, dtype=float), np.asarray(ref.yaw, dtype=float)
+        accelerations = self._rate @ velocities if ref.accelerations is None else ref.accelerations
+        rates = self._rate @ yaw if ref.yaw_rates is None else ref.yaw_rates
+        now = self._now(np.asarray(ref.positions, dtype=float), velocities, accelerations, yaw, rates)
+        return dataclasses.replace(ref, accelerations=accelerations, yaw_rates=rates, now=now)
+
+    def _now(
+        self,
+        positions: FloatArray,
+        velocities: FloatArray,
+        accelerations: FloatArray,
+        yaw: FloatArray,
+        rates: FloatArray,
+    ) -> ReferencePoint | None:
+        """The point to track now: the first horizon instant carried back to now (``h`` before it) by its velocity,
+        acceleration and heading rate, the acceleration and heading rate themselves extrapolated along the first two
+        instants (``None`` for an empty horizon)."""
+        if not self._steps:
+            return None
+        times = self._horizon_times
+        h = float(times[0])
+        a1, r1 = accelerations[0], float(rates[0])
+        if self._steps >= 2 and times[1] > times[0]:
+            back = h / float(times[1] - times[0])
+            a0 = a1 - (accelerations[1] - a1) * back
+            r0 = r1 - (float(rates[1]) - r1) * back
+        else:
+            a0, r0 = a1.copy(), r1
+        v = velocities[0] - 0.5 * (a0 + a1) * h
+        p = positions[0] - velocities[0] * h + 0.5 * a1 * (h * h)
+        return ReferencePoint(p, v, a0, float(yaw[0]) - 0.5 * (r0 + r1) * h, r0)
 
     def _look_at(self, t: float, prediction: Prediction) -> FloatArray | None:
         """The car's predicted positions, for the controller to keep in view, while the car is in view."""
@@ -284,8 +405,14 @@ class Autopilot:
         if self._hold is None:
             self._hold_yaw = float(x[YAW])
             self._hold = Reference.hold(x[POS], self._hold_yaw, self._steps)
+            self._t0 = obs.t
         frame = obs.frame
+        prior = obs.messages.get(self.config.acquire_prior) if self.config.acquire_prior is not None else None
+        if prior is not None and self._last_frame_t == -np.inf:
+            self._prior = np.asarray(prior.position_m, dtype=float)
         if frame is not None:
+            if self._pattern is not None and self._last_frame_t == -np.inf:  # found: down from the search height
+                self._search_m = self._pattern.climbed(obs.t)
             self._last_frame_t = obs.t
         frame_world: FloatArray | None = None
         if frame is None:
@@ -299,43 +426,39 @@ class Autopilot:
         lap("estimation")
         estimate = update.estimate
         predicted: FloatArray | None = None
-        landing, grasp = self._landing, self._grasp
-        plan: LandingPlan | GraspPlan | None = None
-        if landing is not None and estimate is not None:  # no estimate: before the first frame, holding
-            tilt = math.acos(max(-1.0, min(1.0, math.cos(float(x[ATT][0])) * math.cos(float(x[ATT][1])))))
-            age = obs.t - self._last_frame_t
-            relative = float(np.hypot(*(x[VEL][0:2] - estimate.velocity[0:2])))
-            plan = landing.step(obs.t, x[POS], estimate.position, age, obs.gear_contact, tilt, relative)
-        elif grasp is not None and estimate is not None:
-            age = obs.t - self._last_frame_t
-            relative = float(np.hypot(*(x[VEL][0:2] - estimate.velocity[0:2])))
-            plan = grasp.step(obs.t, x[POS], estimate.position, age, obs.gear_contact, obs.gripper_contact, relative)
+        plan = self.mission.step(MissionInput(obs.t, x, estimate, obs.t - self._last_frame_t, obs))
         if estimate is None:
-            reference = self._hold
+            reference = self._before_first_frame(obs.t)
+            if reference.now is None:  # a search pattern's: its feedforward from its own path
+                reference = self._completed(reference)
         else:
+            if estimate.layout is not self._layout_seen and estimate.layout != self._layout_seen:
+                self._check_layout(estimate)
             self.predictor.observe(estimate)
             pred = self.predictor.predict(self._horizon_times)
             predicted = pred.positions
             yaw = pred.yaw if self.config.yaw == "follow" else np.full(self._steps, self._hold_yaw)
             car_z = pred.positions[:, 2]
-            if plan is None:
+            if plan is None or plan.heights is None:
                 positions = pred.positions + self._offset
                 positions[:, 2] += self._search(obs.t)
-                reference = Reference(
-                    positions, pred.velocities, yaw, car_z + self.config.floor_above_car_m, self._look_at(obs.t, pred)
+                reference = self._reference(
+                    pred, positions, pred.velocities, yaw, car_z + self.config.floor_above_car_m, obs.t
                 )
             else:  # the mission's heights above the car, over the car's centre once the mission has begun
                 positions = pred.positions + self._offset
-                centred = plan.centred if isinstance(plan, GraspPlan) else plan.phase != "track"
-                if centred:
+                if plan.centred:
                     positions[:, 0:2] = pred.positions[:, 0:2]
                 positions[:, 2] = car_z + plan.heights
                 velocities = pred.velocities.copy()
-                velocities[:, 2] += plan.rates
-                reference = Reference(positions, velocities, yaw, car_z + plan.floors, self._look_at(obs.t, pred))
+                velocities[:, 2] += np.zeros(self._steps) if plan.rates is None else plan.rates
+                floors = np.full(self._steps, self.config.floor_above_car_m) if plan.floors is None else plan.floors
+                reference = self._reference(pred, positions, velocities, yaw, car_z + floors, obs.t)
+        if plan is not None and plan.reference is not None:  # the mission flies a reference of its own
+            reference = plan.reference if plan.reference.now is not None else self._completed(plan.reference)
         lap("prediction")
         disturbance = self.disturbance
-        if isinstance(plan, LandingPlan) and plan.idle:  # standing on the pad: the rotors at their least thrust
+        if plan is not None and plan.idle:  # standing on the pad: the rotors at their least thrust
             self.controller.reset()
             command = Command.thrusts(self.airframe.thrust_min_n.copy())
             held = np.where(np.isfinite(x[POS]), x[POS], 0.0)
@@ -350,12 +473,36 @@ class Autopilot:
             bad = command.problem()
             if bad is not None:  # nothing of it is sent: the loop ends the run with this as the reason
                 raise ValueError(f"the controller {type(self.controller).__name__}'s command {bad}")
-        if isinstance(plan, GraspPlan) and plan.grip:
+        if plan is not None and plan.grip:
             command = dataclasses.replace(command, gripper=True)
         self._commands.add(obs.t, self._allocator.command_wrench(command) - self.airframe.hover_wrench)
         lap("control")
-        phase: Phase = landing.phase if landing is not None else grasp.phase if grasp is not None else "track"
+        phase: Phase = self.mission.phase
         log = StepLog(
             estimate, frame_world, update.frame, update.reaccepted, predicted, reference, report, x, disturbance, phase
         )
         return command, log
+
+
+_UNSEEN = object()  # no estimate's layout checked yet
+
+
+def default_mission(config: AutopilotConfig, control_dt: float, steps: int) -> Mission:
+    """The mission the config states: a landing (``config.landing``), a grasp (``config.grasp``), else tracking."""
+    track_m, floor_m = config.offset_m[2], config.floor_above_car_m
+    if config.landing is not None:
+        return LandMission(LandingPlanner(config.landing, track_m, floor_m, control_dt, steps))
+    if config.grasp is not None:
+        return GraspMission(GraspPlanner(config.grasp, track_m, floor_m, control_dt, steps))
+    return TrackMission()
+
+
+def rate_matrix(times: FloatArray) -> FloatArray:
+    """D (P, P) with D @ f the time derivative of samples f at ``times`` (P,) (s, increasing): second-order finite
+    differences (``numpy.gradient``; one-sided at the ends), zero for fewer than two times or times that do not
+    increase."""
+    times = np.asarray(times, dtype=float)
+    n = times.size
+    if n < 2 or not bool(np.all(np.diff(times) > 0.0)):
+        return np.zeros((n, n))
+    return np.asarray(np.gradient(np.eye(n), times, axis=0, edge_order=2 if n >= 3 else 1), dtype=float)

@@ -128,6 +128,9 @@ class Propagator:
         return out
 
 
+OBSERVER_TIME_CONSTANT_S = 0.5  # how fast an offset-free disturbance estimate follows (the autopilot's, the NMPC's)
+
+
 class DisturbanceObserver:
     """A constant acceleration disturbance (3,), world frame, from velocity prediction errors.
 
@@ -137,7 +140,7 @@ class DisturbanceObserver:
         limit_mps2: the estimate is held within +- this per axis.
     """
 
-    def __init__(self, time_constant_s: float = 0.5, limit_mps2: float = 8.0) -> None:
+    def __init__(self, time_constant_s: float = OBSERVER_TIME_CONSTANT_S, limit_mps2: float = 8.0) -> None:
         self.time_constant_s = time_constant_s
         self.limit_mps2 = limit_mps2
         self.estimate = np.zeros(DIST_DIM)

@@ -44,6 +44,9 @@ THRUST = 0
 TORQUE = slice(1, 4)
 LAG = slice(12, 16)  # with a rotor lag: the delivered wrench's deviation from hover
 LAGGED_STATE_DIM = 16
+# The hover model is linearized at a heading, and made again at the quad's once that is this far from it: the linear
+# MPC's rule (``MPCConfig.relinearize_deg``), which the autopilot's own propagation follows (the one statement).
+RELINEARIZE_DEG = 3.0
 
 
 def state_dim(rotor_tau: float) -> int:

@@ -56,6 +56,7 @@ from quadtrack.control.model import (
     LAGGED_STATE_DIM,
     PITCH,
     POS,
+    RELINEARIZE_DEG,
     ROLL,
     VEL,
     VX,
@@ -243,7 +244,7 @@ class MPCConfig:
     view: ViewGeometry | None = None
     slack_quadratic: float = 10.0
     view_slack_quadratic: float = VIEW_QUADRATIC
-    relinearize_deg: float = 3.0
+    relinearize_deg: float = RELINEARIZE_DEG
     max_position_error_m: float | None = 3.0
     normalize_cost: bool = True
     solver: Annotated[

@@ -71,6 +71,7 @@ from quadtrack.contracts import (
     FloatArray,
     Reference,
 )
+from quadtrack.control.disturbance import OBSERVER_TIME_CONSTANT_S
 from quadtrack.control.mpc import SOFT_FAMILIES, MPCConfig, within_reach
 from quadtrack.control.qp import INFINITY, INTERRUPTED, OSQPSettings, QPSolver, make_solver
 
@@ -114,7 +115,10 @@ class NMPCParams(BaseModel):
         "model's own one-step prediction errors, `autopilot` takes the autopilot's (made with the hover model)",
     )
     observer_time_constant_s: float = Field(
-        default=0.5, gt=0.0, le=10.0, description="time constant of the `own` disturbance estimate (s)"
+        default=OBSERVER_TIME_CONSTANT_S,
+        gt=0.0,
+        le=10.0,
+        description="time constant of the `own` disturbance estimate (s)",
     )
 
 

@@ -1,9 +1,14 @@
-"""Saturation for a controller plugin (``quadtrack.contracts.Controller``), what a practitioner adds to a
-geometric or cascaded controller: limits on the commanded acceleration (a tilt limit, the collective thrust the
-rotors can give) and a wrench the rotors can actually deliver (roll and pitch torque first, then collective
-thrust, then yaw torque), so that a large error never asks for more than the airframe has and the plain inverse
-allocation never clips away the torque that keeps the quad upright. quadtrack's own MPC holds these limits in
-its constraints; the example plugins (``examples/se3``, ``examples/pid``) use these."""
+"""Saturation for a controller plugin (``quadtrack.contracts.Controller``): part of quadtrack's documented API
+(``quadtrack.contracts.PUBLIC_MODULES``; numpy and ``quadtrack.contracts`` only).
+
+What a practitioner adds to a geometric or cascaded controller: limits on the commanded acceleration (a tilt
+limit, the collective thrust the rotors can give; ``limit_acceleration``) and a wrench the rotors can actually
+deliver (roll and pitch torque first, then collective thrust, then yaw torque; ``WrenchLimiter``), so that a large
+error never asks for more than the airframe has and the plain inverse allocation never clips away the torque that
+keeps the quad upright. quadtrack's own MPC holds these limits in its constraints; the example plugins
+(``examples/se3``, ``examples/pid``) use these. The mixing itself (wrench <-> rotor thrusts) is
+``quadtrack.control.allocation``; rotor speeds are the ``Airframe``'s (``rotor_speeds``, ``rotor_thrusts``).
+"""
 
 from __future__ import annotations
 
@@ -12,6 +17,8 @@ import math
 import numpy as np
 
 from quadtrack.contracts import Airframe, FloatArray
+
+__all__ = ["WrenchLimiter", "limit_acceleration"]
 
 
 def limit_acceleration(

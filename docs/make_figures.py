@@ -5,7 +5,7 @@
 - ``recording_*.png``: the scenario's default recording (``quadtrack run SCENARIO --rrd ...``) as rerun's web viewer
   shows it at the end of the run, screenshot by ``rrd_shot.sh VENV FILE.rrd OUT.png WAIT_MS`` in headless Chromium.
   That tool is not part of this repository: give its path in ``RRD_SHOT`` (default
-  ``/work/shared/tools/viewer/rrd_shot.sh``); it needs Chromium, set up once with
+  ``../shared/tools/viewer/rrd_shot.sh`` from the repository's root); it needs Chromium, set up once with
   ``apt-get update && apt-get install -y --no-install-recommends chromium fonts-dejavu-core``. Without either the
   script says so and skips the screenshots (the exit code stays 0: a CI machine without them is not an error).
 
@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
-DEFAULT_RRD_SHOT = Path("/work/shared/tools/viewer/rrd_shot.sh")
+DEFAULT_RRD_SHOT = ROOT.parent / "shared" / "tools" / "viewer" / "rrd_shot.sh"  # the shared material beside it
 SETUP = "apt-get update && apt-get install -y --no-install-recommends chromium fonts-dejavu-core"
 WAIT_MS = 40000  # the viewer's plots fill within this on a busy 2-core machine (rrd_shot.sh's README)
 

@@ -23,9 +23,16 @@ from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
 import numpy as np
-from scipy.special import chdtri  # the chi-square quantile (scipy.stats costs 0.35 s to import)
 
-from quadtrack.contracts import UNLIMITED, CarEstimate, CarLimits, EstimatorStep, FrameOutcome
+from quadtrack.contracts import (
+    CTRA_LAYOUT,
+    PAPER_LAYOUT,
+    UNLIMITED,
+    CarEstimate,
+    CarLimits,
+    EstimatorStep,
+    FrameOutcome,
+)
 from quadtrack.estimation.filters import FilterState, HeadingIMM, ModelEKF, heading_residual
 from quadtrack.estimation.models import (
     ACCEL,
@@ -214,6 +221,9 @@ class CarEstimator:
         self._inputs = inputs if config.inputs == "known" else None
         self._limits = limits  # with known inputs: the car's limits shape them, as the car itself does
         self._r = np.eye(4) * config.measurement_noise
+        # the chi-square quantile; scipy.special imported here, not at the top: `check` and `schema` need none
+        from scipy.special import chdtri  # (scipy.stats would cost most of a second to import)
+
         self._gate = (
             float(chdtri(4, 1.0 - config.gate_probability)) if config.gate_probability is not None else math.inf
         )
@@ -471,6 +481,7 @@ class CarEstimator:
             mode_probabilities=mu,
             t_posterior=self._t_post,
             x_posterior=posterior[1],
+            layout=PAPER_LAYOUT if x.shape[0] == len(PAPER_LAYOUT) else CTRA_LAYOUT,
         )
 
     def _carry(

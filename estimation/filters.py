@@ -7,15 +7,73 @@ the camera's frames, whose spacing varies with dropouts), and the angle handling
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import math
+import sys
+import types
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter, IMMEstimator
 
 from quadtrack.estimation.models import MEAS_YAW, SPEED, YAW, measurement_matrix
 from quadtrack.geometry import FloatArray, wrap_angle
+
+# filterpy subpackages that import scipy modules no run uses: stats (scipy.stats) and discrete_bayes (scipy.ndimage)
+_UNUSED_FILTERPY = ("stats", "discrete_bayes")
+
+
+def _logpdf(*args: Any, **kwargs: Any) -> Any:
+    """filterpy.stats.logpdf, imported at its first call."""
+    from filterpy.stats import logpdf
+
+    return logpdf(*args, **kwargs)
+
+
+def _import_filterpy_kalman() -> types.ModuleType:
+    """``filterpy.kalman``, without importing ``filterpy.stats`` or ``filterpy.discrete_bayes`` until used.
+
+    filterpy's ``__init__`` imports all of its subpackages, and its filter modules take ``logpdf`` from
+    ``filterpy.stats``, which imports scipy.stats (most of a second; scipy.ndimage for discrete_bayes). The
+    filters here never call ``logpdf`` (``ModelEKF.update`` sets the log-likelihood itself). So, when filterpy
+    is not imported yet, those two subpackages are stand-ins while filterpy imports (``filterpy.stats`` holding
+    ``_logpdf``, which imports the real one at its first call), and are then replaced by the real subpackages
+    loaded lazily (``importlib.util.LazyLoader``, in ``sys.modules`` and as filterpy's attributes): the first use
+    of either, by anyone, imports it as usual. The filters are filterpy's own classes.
+    """
+    if "filterpy" in sys.modules:
+        return importlib.import_module("filterpy.kalman")
+    names = [f"filterpy.{sub}" for sub in _UNUSED_FILTERPY]
+    stand_ins = {name: types.ModuleType(name) for name in names}
+    stand_ins["filterpy.stats"].logpdf = _logpdf  # type: ignore[attr-defined]
+    sys.modules.update(stand_ins)
+    try:
+        kalman = importlib.import_module("filterpy.kalman")
+    finally:
+        for name, module in stand_ins.items():
+            if sys.modules.get(name) is module:
+                del sys.modules[name]
+    package = sys.modules["filterpy"]
+    for sub, name in zip(_UNUSED_FILTERPY, names, strict=True):
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:  # not there: filterpy without it, as if never imported
+            if getattr(package, sub, None) is stand_ins[name]:
+                delattr(package, sub)
+            continue
+        spec.loader = importlib.util.LazyLoader(spec.loader)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        setattr(package, sub, module)
+    return kalman
+
+
+if TYPE_CHECKING:
+    from filterpy.kalman import ExtendedKalmanFilter, IMMEstimator
+else:
+    _kalman = _import_filterpy_kalman()
+    ExtendedKalmanFilter, IMMEstimator = _kalman.ExtendedKalmanFilter, _kalman.IMMEstimator
 
 _LOG_2PI = math.log(2.0 * math.pi)
 

@@ -7,6 +7,13 @@
 
 Both return a ``Prediction`` for an array of future times; the polynomial one falls back to the model
 extrapolation when its window cannot support a fit, and says so in ``Prediction.source``.
+
+What each reads of an estimate (``CarEstimate.layout``, declared in ``needs``): the model predictor the state's
+``x y z yaw v`` and, when the layout has them, ``w`` (heading rate) and ``a`` (acceleration), whatever their
+order; the known-inputs one ``yaw v`` (and the position); the polynomial one the position alone (before its window
+fills it extrapolates with the model, or at the estimate's constant velocity when the state has no ``yaw v``).
+An estimate that lacks what a predictor reads is refused at its first step (``IncompatibleEstimate``), never read
+by position as another layout.
 """
 
 from __future__ import annotations
@@ -18,7 +25,16 @@ from typing import Annotated, Literal
 
 import numpy as np
 
-from quadtrack.contracts import UNLIMITED, CarEstimate, CarLimits, Prediction, Predictor
+from quadtrack.contracts import (
+    CTRA_LAYOUT,
+    PAPER_LAYOUT,
+    UNLIMITED,
+    CarEstimate,
+    CarLimits,
+    IncompatibleEstimate,
+    Prediction,
+    Predictor,
+)
 from quadtrack.estimation.estimator import InputsFn
 from quadtrack.estimation.models import SPEED, YAW, extrapolate, limited_inputs, unicycle_arc
 from quadtrack.geometry import FloatArray
@@ -57,9 +73,41 @@ class PredictorConfig:
             raise ValueError("order, r and lam must be >= 0 and window_s > 0")
 
 
+class _Reader:
+    """Reads an estimate's state by its layout's names as the motion models' ``[x y z yaw v]`` or ``[x y z yaw v
+    w a]`` (``estimation.models.extrapolate``): a state of either layout as it is, another one reordered (a
+    missing ``w`` or ``a`` is 0, a state with neither is read as the 5-state)."""
+
+    def __init__(self, layout: tuple[str, ...]) -> None:
+        self.layout = layout
+        self.same = layout in (PAPER_LAYOUT, CTRA_LAYOUT)
+        extra = [name for name in ("w", "a") if name in layout]
+        names = CTRA_LAYOUT if extra else PAPER_LAYOUT
+        self._take = np.array([layout.index(n) for n in names if n in layout], dtype=np.intp)
+        self._put = np.array([i for i, n in enumerate(names) if n in layout], dtype=np.intp)
+        self._dim = len(names)
+        self._src: FloatArray | None = None
+        self._out: FloatArray | None = None
+
+    def read(self, x: FloatArray) -> FloatArray:
+        """``x`` in the models' layout (the same array for a model layout; the last conversion reused)."""
+        if self.same:
+            return x
+        if x is self._src and self._out is not None:
+            return self._out
+        out = np.zeros(self._dim)
+        out[self._put] = np.asarray(x, dtype=float)[self._take]
+        self._src, self._out = x, out
+        return out
+
+
 class ModelPredictor:
     """Extrapolates the latest estimate with its own motion model (its state layout says which), the turn rate
     and acceleration fading with ``decay_s`` if given.
+
+    It reads the state's ``x y z yaw v`` (``needs``) and its ``w`` and ``a`` when the layout has them; an estimate
+    without them is refused at the first step it is observed (``IncompatibleEstimate``), or, when the polynomial
+    predictor falls back on it (``strict=False``), extrapolated at its constant velocity.
 
     Between frames every estimate is the same posterior carried forward, so the path is extrapolated from that
     posterior once, over a grid of the horizon's step reaching a few camera periods ahead, and each step reads
@@ -69,13 +117,25 @@ class ModelPredictor:
     """
 
     GRID_STEPS = 64  # grid points beyond the horizon made at once (a camera period is 5 control steps)
+    needs: tuple[str, ...] = PAPER_LAYOUT  # what it reads of an estimate's state (CarEstimate.layout)
 
-    def __init__(self, decay_s: float | None = None) -> None:
+    def __init__(self, decay_s: float | None = None, strict: bool = True) -> None:
         self._decay = decay_s
+        self._strict = strict
         self._last: CarEstimate | None = None
         self._grid: tuple[FloatArray, float, FloatArray, FloatArray, FloatArray] | None = None  # x, h, pos, vel, yaw
+        self._reader: _Reader | None = None  # None: the state has no [x y z yaw v] (strict=False: constant velocity)
+        self._seen: tuple[object, int] | None = None  # the (layout, state size) the reader was made for
 
     def observe(self, estimate: CarEstimate) -> None:
+        seen = (estimate.layout, int(np.shape(estimate.x)[0]) if np.ndim(estimate.x) == 1 else -1)
+        if self._seen is None or seen != self._seen:  # a new layout (tuples: by identity first, then equal)
+            problem = estimate.layout_problem(self.needs)
+            if problem is not None and self._strict:
+                raise IncompatibleEstimate(f"the model predictor cannot use the estimate: {problem}")
+            layout = estimate.state_layout()
+            self._reader = None if problem is not None or layout is None else _Reader(layout)
+            self._seen = seen
         self._last = estimate
 
     def predict(self, times: FloatArray) -> Prediction:
@@ -83,13 +143,18 @@ class ModelPredictor:
             raise RuntimeError("no estimate observed yet")
         times = np.asarray(times, dtype=float)
         e = self._last
+        reader = self._reader
+        if reader is None:  # no [x y z yaw v] to extrapolate (a fallback's): the estimate's constant velocity
+            velocity = np.asarray(e.velocity, dtype=float)
+            pos = np.asarray(e.position, dtype=float) + times[:, None] * velocity
+            return Prediction(times, pos, np.tile(velocity, (times.size, 1)), np.full(times.size, e.yaw), "model")
         # the grid holds the maneuver's fade from the frame's time, not from now: only without a fade
         if e.x_posterior is not None and self._decay is None and times.size and times[0] > 0.0:
-            rows = self._from_grid(e.x_posterior, e.t - e.t_posterior, times)
+            rows = self._from_grid(reader.read(e.x_posterior), e.t - e.t_posterior, times)
             if rows is not None:
                 pos, vel, yaw = rows
                 return Prediction(times, pos, vel, yaw, "model")
-        pos, vel, yaw = extrapolate(e.x, times, self._decay)
+        pos, vel, yaw = extrapolate(reader.read(e.x), times, self._decay)
         return Prediction(times, pos, vel, yaw, "model")
 
     def _from_grid(
@@ -117,13 +182,26 @@ class KnownInputsPredictor:
     exact unicycle arcs, one per control period ``dt``, the inputs shaped by the car's limits as the car
     itself shapes them."""
 
+    needs: tuple[str, ...] = ("yaw", "v")  # what it reads of an estimate's state, with its position
+
     def __init__(self, inputs: InputsFn, dt: float, limits: CarLimits = UNLIMITED) -> None:
         self._inputs = inputs
         self._dt = dt
         self._limits = limits
         self._last: CarEstimate | None = None
+        self._index: tuple[int, int] = (YAW, SPEED)  # where the state holds yaw and v
+        self._seen: tuple[object, int] | None = None
 
     def observe(self, estimate: CarEstimate) -> None:
+        seen = (estimate.layout, int(np.shape(estimate.x)[0]) if np.ndim(estimate.x) == 1 else -1)
+        if self._seen is None or seen != self._seen:  # a new layout (tuples: by identity first, then equal)
+            problem = estimate.layout_problem(self.needs)
+            if problem is not None:
+                raise IncompatibleEstimate(f"the known-inputs predictor cannot use the estimate: {problem}")
+            layout = estimate.state_layout()
+            assert layout is not None
+            self._index = (layout.index("yaw"), layout.index("v"))
+            self._seen = seen
         self._last = estimate
 
     def predict(self, times: FloatArray) -> Prediction:
@@ -132,7 +210,7 @@ class KnownInputsPredictor:
         times = np.asarray(times, dtype=float)
         e = self._last
         x, y, z = (float(c) for c in e.position)
-        yaw, v = float(e.x[YAW]), float(e.x[SPEED])
+        yaw, v = float(e.x[self._index[0]]), float(e.x[self._index[1]])
         pos = np.empty((times.size, 3))
         vel = np.zeros((times.size, 3))
         heading = np.empty(times.size)
@@ -187,10 +265,12 @@ class PolynomialPredictor:
     physical time (``integral |P^(r)(t)|^2 dt = T^(1-2r) integral |d^r P / d tau^r|^2 d tau``).
     """
 
+    needs: tuple[str, ...] = ()  # the estimate's position only
+
     def __init__(self, config: PredictorConfig, dt: float) -> None:
         self.config = config
         self.order, self.window_s, self.lam, self.r = config.order, config.window_s, config.lam, config.r
-        self._fallback = ModelPredictor()
+        self._fallback = ModelPredictor(strict=False)
         n = max(self.order + 2, math.ceil(self.window_s / dt) + 1)
         self._t: deque[float] = deque(maxlen=n)
         self._p: deque[FloatArray] = deque(maxlen=n)

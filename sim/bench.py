@@ -25,6 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from quadtrack.errors import ConfigError
 from quadtrack.figures import ErrorCurves, Figure, draw
 from quadtrack.metrics import write_atomic
+from quadtrack.paths import unwritable
 from quadtrack.report import Collected, consistency, load_model, lookup, summary_markdown
 from quadtrack.runner import (
     Executor,
@@ -142,10 +143,10 @@ MARKER = ".quadtrack-bench"  # in an --out directory: a bench wrote it, so a lat
 def owned(out: Path) -> list[Path]:
     """The files and folders a bench writes into ``out``: a compare's too (its leaderboard and the combination
     directories it lists in its marker, those a bench wrote)."""
-    from quadtrack.leaderboard import COMPARE_MARKER, compare_labels
+    from quadtrack.leaderboard import COMPARE_MARKER, FIGURE, compare_labels
 
     patterns = ["results.jsonl", "summary.md", "fig2_top_view_*.png", "fig3_tracking_error.png", "rrd", MARKER]
-    patterns += ["leaderboard.md", "leaderboard.csv", COMPARE_MARKER]
+    patterns += ["leaderboard.md", "leaderboard.csv", FIGURE, COMPARE_MARKER]
     combos = [out / label for label in compare_labels(out) if (out / label / MARKER).is_file()]
     return sorted({p for pattern in patterns for p in out.glob(pattern)} | set(combos))
 
@@ -156,6 +157,9 @@ def prepare_out(out: Path, force: bool) -> None:
     (``bench/paper`` of another combination in ``bench/``), unless ``force``."""
     if out.exists() and not out.is_dir():
         raise ConfigError("is not a directory", source=str(out))
+    why = unwritable(out)
+    if why is not None:
+        raise ConfigError(f"cannot write the bench's outputs here ({why})", source=str(out))
     if out.is_dir() and any(out.iterdir()):
         others = [p for p in out.iterdir() if not (p / MARKER).is_file()]  # not a bench's directory
         if others and not (out / MARKER).exists() and not force:
@@ -211,8 +215,10 @@ def run_bench(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     fd = open_results(results_path, resume=False)
 
+    from quadtrack.leaderboard import with_suite
+
     def record(result: JobResult) -> str:
-        write_line(fd, result.metrics)
+        write_line(fd, with_suite(result))  # the line with its suite: the folder its scenario was read from
         collected[result.metrics["scenario"]].add(result)
         return f"{result.metrics['scenario']} seed {result.metrics['seed']}: {result.status}"
 
@@ -232,7 +238,9 @@ def run_bench(args: argparse.Namespace) -> int:
     text = summary_markdown(order, collected, wall, executor.workers, stop.signum is not None)
     write_atomic(out / "summary.md", text)
     print(text)
-    figures = write_figures(order, collected, out, min(executor.workers, os.cpu_count() or 1))
+    # a stopped bench ends now: its summary, not its figures (drawing takes seconds on a loaded machine)
+    drawn = stop.signum is None
+    figures = write_figures(order, collected, out, min(executor.workers, os.cpu_count() or 1)) if drawn else []
     for f in figures:
         print(f"figure: {f}")
     if stop.signum is not None:
@@ -267,8 +275,10 @@ def start_executor(args: argparse.Namespace) -> Executor:
     without Ray, or without a cluster, nothing is touched."""
     address = ray_address(args.address)
     if address is not None:
-        return RayExecutor.start(address, args.jobs, what="quadtrack bench --address")
-    return LocalPool(args.jobs or os.cpu_count() or 1)
+        return RayExecutor.start(
+            address, args.jobs, what="quadtrack bench --address", run_timeout_s=getattr(args, "run_timeout", None)
+        )
+    return LocalPool(args.jobs or os.cpu_count() or 1, run_timeout_s=getattr(args, "run_timeout", None))
 
 
 def sections(
@@ -363,6 +373,7 @@ def judge_results(args: argparse.Namespace) -> int:
             ("--variants", args.variants),
             ("--set", args.overrides),
             ("--address", args.address),
+            ("--run-timeout", getattr(args, "run_timeout", None)),
         )
         if value
     ]
@@ -384,10 +395,16 @@ def judge_results(args: argparse.Namespace) -> int:
     return gate(baseline, grouped(runs), args.check, args.require_all, compare=args.compare is not None)
 
 
-def write_figures(order: list[str], collected: dict[str, Collected], out: Path, workers: int = 1) -> list[Path]:
+def write_figures(
+    order: list[str], collected: dict[str, Collected], out: Path, workers: int = 1, combination: str | None = None
+) -> list[Path]:
     """Fig. 3 (error curves of every scenario) and each scenario's Fig. 2 (first and worst trial), drawn by
-    ``workers`` local processes."""
+    ``workers`` local processes, each naming the algorithm combination (``combination``, else the runs' labels)."""
     import numpy as np
+
+    from quadtrack.leaderboard import combination_name
+
+    name = combination if combination is not None else combination_name(collected)
 
     curves = []
     for label in order:
@@ -395,18 +412,18 @@ def write_figures(order: list[str], collected: dict[str, Collected], out: Path, 
         if c is None or not c.norms or c.t is None:
             continue
         k = min(len(n) for n in c.norms)
-        curves.append(ErrorCurves(label, c.t[:k], np.array([n[:k] for n in c.norms])))
+        curves.append(ErrorCurves(label, c.t[:k], np.array([n[:k] for n in c.norms]), name))
     figures: list[Figure] = []
     if curves:
-        title = "Position tracking error over trials (mean ± 1 std)"
+        title = f"{name}: position tracking error over trials (mean ± 1 std)"
         figures.append(Figure(out / "fig3_tracking_error.png", title, curves=tuple(curves)))
     for label in order:
         c = collected.get(label)
         if c is None or c.top is None:
             continue
-        figures.append(Figure(out / f"fig2_top_view_{safe_name(label)}.png", "first trial", top=c.top))
+        figures.append(Figure(out / f"fig2_top_view_{safe_name(label)}.png", f"{name}, first trial", top=c.top))
         if c.worst is not None and c.worst.top.seed != c.top.seed:
-            title = f"worst trial: steady RMSE {100 * c.worst.rmse:.1f} cm"
+            title = f"{name}, worst trial: steady RMSE {100 * c.worst.rmse:.1f} cm"
             figures.append(Figure(out / f"fig2_top_view_{safe_name(label)}_worst.png", title, top=c.worst.top))
     return parallel_map(draw, figures, workers if sys.platform != "darwin" else 1)
 

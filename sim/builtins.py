@@ -15,9 +15,21 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from quadtrack.contracts import Autopilot, CarEstimator, Controller, Mounting, PartContext, Predictor
+from quadtrack import plugins
+from quadtrack.contracts import (
+    Autopilot,
+    CarEstimator,
+    Controller,
+    Mission,
+    MissionContext,
+    Mounting,
+    PartContext,
+    Predictor,
+)
 from quadtrack.control.autopilot import Autopilot as QuadtrackAutopilot
+from quadtrack.control.autopilot import AutopilotConfig, default_mission
 from quadtrack.control.lmpc import LMPCController
+from quadtrack.control.missions import TrackMission
 from quadtrack.control.mpc import LinearMPC, ViewGeometry
 from quadtrack.estimation.estimator import CarEstimator as QuadtrackEstimator
 from quadtrack.estimation.predictor import make_predictor
@@ -122,15 +134,53 @@ def quadtrack(context: PartContext, params: Any = None) -> Autopilot:
     s, m = _scenario(context), context.mounting
     if m is None or context.part is None:
         raise ValueError("quadtrack's autopilot needs the context's mounting and parts")
-    config = s.autopilot_config(m.car_roof_m, m.camera_position_body_m, m.camera_rotation_body, m.gear_height_m)
-    return QuadtrackAutopilot(
-        config,
-        context.part("estimator"),
-        context.part("predictor"),
-        context.part("controller"),
-        context.airframe,
+    config = _autopilot_config(s, m)
+    estimator, predictor, controller = context.part("estimator"), context.part("predictor"), context.part("controller")
+    mission_context = MissionContext(
         context.control_dt,
+        np.array(controller.horizon_times, dtype=float),
+        config.offset_m,
+        config.floor_above_car_m,
+        context.airframe,
+        m,
+        s,
     )
+    kind, params = s.quad.mission.kind, s.quad.mission.params
+    spec = plugins.resolve("mission", kind)
+    mission = plugins.guard("mission", plugins.make(spec, mission_context, params), spec)
+    return QuadtrackAutopilot(config, estimator, predictor, controller, context.airframe, context.control_dt, mission)
+
+
+def _autopilot_config(s: Scenario, m: Mounting) -> AutopilotConfig:
+    return s.autopilot_config(
+        m.car_roof_m, m.camera_position_body_m, m.camera_rotation_body, m.gear_height_m, m.camera_fov_deg
+    )
+
+
+# -- missions (``quadtrack.missions``): what the flight is for, asked by quadtrack's autopilot each step
+def _mission_config(context: MissionContext) -> AutopilotConfig:
+    if context.mounting is None:
+        raise ValueError("a landing or a grasp needs the context's mounting (the gear and the car's roof)")
+    return _autopilot_config(context.scenario, context.mounting)
+
+
+@_builtin
+def track(context: MissionContext, params: Any = None) -> Mission:
+    """Track the car at ``quad.offset_m`` for the whole flight."""
+    return TrackMission()
+
+
+@_builtin
+def land(context: MissionContext, params: Any = None) -> Mission:
+    """Land on the car's roof pad from ``quad.mission.start_s`` on (``quadtrack.control.landing``)."""
+    return default_mission(_mission_config(context), context.control_dt, context.horizon_times.size)
+
+
+@_builtin
+def grasp(context: MissionContext, params: Any = None) -> Mission:
+    """Pick ``car.payload`` off the car's roof from ``quad.mission.start_s`` on and fly on with it
+    (``quadtrack.control.grasp``)."""
+    return default_mission(_mission_config(context), context.control_dt, context.horizon_times.size)
 
 
 from quadtrack.control.nmpc import NMPCController, NMPCParams  # noqa: E402  (the nonlinear MPC's own section)

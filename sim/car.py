@@ -15,7 +15,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass, field
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
@@ -150,10 +150,28 @@ class PayloadConfig(Section):
     ] = 0.8
 
 
-class CarConfig(Section):
-    """The car's start, its inputs (eq. 3's u1, u2: a hand-written piecewise-constant ``program``, or a
-    ``random`` driver) and its process noise q (the scenario's ``car`` section)."""
+UNICYCLE = "unicycle"
 
+
+class CarConfig(Section):
+    """The car model (``kind``, a plugin of ``quadtrack.cars``, with its ``params``), its start, and the built-in
+    unicycle's inputs (eq. 3's u1, u2: a hand-written piecewise-constant ``program``, or a ``random`` driver) and
+    process noise q (the scenario's ``car`` section)."""
+
+    kind: Annotated[
+        str,
+        Field(min_length=1, max_length=200),
+        Setting(
+            "",
+            "the car model: a registered name (`quadtrack plugins`; built-in: `unicycle`, eq. 3 driven by "
+            "`car.program` or `car.random`; `replay`, a recorded track, `params.path`) or an import path "
+            "`module:Class`",
+        ),
+    ] = UNICYCLE
+    params: Annotated[
+        dict[str, Any],
+        Setting("", "the car model's own parameters, as its `Params` model declares them (the unicycle takes none)"),
+    ] = Field(default_factory=dict)
     start: CarStart = CarStart()
     program: Annotated[
         tuple[ProgramStep, ...],
@@ -187,6 +205,11 @@ class CarConfig(Section):
     def _one_source(self) -> CarConfig:
         if self.random is not None and self.program:
             raise ValueError("give car.program or car.random, not both")
+        if self.kind != UNICYCLE and (self.random is not None or self.program):
+            given = "car.random" if self.random is not None else "car.program"
+            raise ValueError(
+                f"{given} drives the unicycle; the {self.kind!r} car model takes its motion from car.params"
+            )
         return self
 
     def to_program(self, duration_s: float, dt: float, rng: np.random.Generator) -> CarProgram:
@@ -272,9 +295,23 @@ class UnicycleCar:
         """True world velocity vector (m/s)."""
         return np.array([self._v * math.cos(self._yaw), self._v * math.sin(self._yaw), 0.0])
 
+    @property
+    def yaw_rate(self) -> float:
+        """The yaw rate it drives with now (its program's, held to its limits)."""
+        yaw_rate, accel = self.program.inputs_at(self._steps * self._dt)
+        if self._limited:
+            yaw_rate, accel = drive_inputs(
+                self._v, yaw_rate, accel, self.limits.max_speed_mps, self.limits.max_lateral_accel_mps2
+            )
+        return yaw_rate
+
     def pose(self) -> tuple[float, float, float, float]:
         """(x, y, z, yaw) as floats (yaw continuous), for placing the car's body."""
         return self._x, self._y, self._z, self._yaw
+
+    def inputs_at(self, t: float) -> tuple[float, float]:
+        """Its program's (yaw rate, acceleration) at ``t`` (eq. 3's u1, u2)."""
+        return self.program.inputs_at(t)
 
     def advance(self, steps: int = 1) -> None:
         """``steps`` physics steps (the plant advances a control period in one call)."""

@@ -72,13 +72,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     view.add_argument("--port", type=_positive_int, default=None, help="web viewer port (default: a free one)")
 
-    render = sub.add_parser("render", help="render a PNG of a scenario at a time (MuJoCo, offscreen)")
-    render.add_argument("scenario", type=Path)
+    render = sub.add_parser(
+        "render",
+        help="render a PNG of a scenario at a time (MuJoCo, offscreen)",
+        description="Run a scenario headless up to a time and render the scene then as a PNG (MuJoCo offscreen; "
+        "MUJOCO_GL=egl on a machine without a display).",
+    )
+    render.add_argument("scenario", type=Path, help="scenario YAML file")
     render.add_argument("--time", type=float, default=None, help="seconds into the run (default: the end)")
     render.add_argument("--out", type=Path, required=True, help="PNG file to write")
-    render.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    render.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set car.start.speed_mps=2.0 (repeatable)",
+    )
 
-    sub.add_parser("schema", help="print the scenario JSON Schema")
+    sub.add_parser(
+        "schema",
+        help="print the scenario JSON Schema",
+        description="Print the JSON Schema of scenario files (docs/scenario.schema.json is this output), for an "
+        "editor's completion and checks; it takes no arguments.",
+    )
 
     sub.add_parser(
         "plugins",
@@ -87,7 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
         "entry-point group, with the package each comes from (quadtrack's own included).",
     )
 
-    check = sub.add_parser("check", help="validate scenario files without running them")
+    check = sub.add_parser(
+        "check",
+        help="validate scenario files without running them",
+        description="Validate scenario files without running them: each file's problems on one line, every file "
+        "checked (a missing one too); exit 2 if any is bad.",
+    )
     check.add_argument(
         "scenarios", type=Path, nargs="+", help="scenario YAMLs, or directories of them (subfolders included)"
     )
@@ -175,6 +197,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="run on this Ray cluster (default: $RAY_ADDRESS, else worker processes here); needs the [sweep] extra",
     )
+    bench.add_argument(
+        "--run-timeout",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="end a run that makes no progress for S seconds (status error; default 300)",
+    )
 
     sweep = sub.add_parser(
         "sweep",
@@ -191,7 +220,24 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--jobs", type=_positive_int, default=None, help="runs at once (default: all cores / the cluster's CPUs)"
     )
+    sweep.add_argument(
+        "--run-timeout",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="end a run that makes no progress for S seconds (status error; default 300)",
+    )
     return parser
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 < value < float("inf"):
+        raise argparse.ArgumentTypeError("must be a positive number of seconds")
+    return value
 
 
 def _positive_int(text: str) -> int:
@@ -233,11 +279,11 @@ def check_output(path: Path, what: str, inputs: Sequence[Path], suffix: str | No
         raise ConfigError(f"is a directory; give a file name for the {what}", source=str(path))
     if suffix is not None and path.suffix != suffix:
         raise ConfigError(f"a {what} path must end in {suffix}", source=str(path))
-    parent = path.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise ConfigError(f"cannot write the {what} here ({parent} is not a writable directory)", source=str(path))
+    from quadtrack.paths import unwritable
+
+    why = unwritable(path.parent)  # a file made and removed there: /proc and read-only mounts fail it
+    if why is not None:
+        raise ConfigError(f"cannot write the {what} here ({why})", source=str(path))
 
 
 def run_name(label: str, seed: int, overrides: Sequence[str], algorithm: str = "default") -> str:
@@ -290,8 +336,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario, trace, outcome, scenario.label, scenario.seed, args.overrides, parts.algorithm
     ).to_dict()
     if args.metrics is not None:
-        with finishing():
-            write_json(args.metrics, metrics)
+        try:
+            with finishing():
+                write_json(args.metrics, metrics)  # whole or not at all (a temporary file renamed into place)
+        except OSError as exc:  # the place changed during the run (removed, full): one line, no traceback
+            raise ConfigError(f"cannot write the metrics: {exc.strerror or exc}", source=str(args.metrics)) from None
     if not args.quiet:
         print(summary(metrics, rrd, args.metrics))
     return EXIT_OK if metrics["status"] == "ok" else EXIT_STATUS
@@ -301,31 +350,47 @@ def _cm(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:.1f} cm"
 
 
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}" + ("" if count == 1 else "s")
+
+
 def summary(m: dict[str, Any], rrd: Path | None, metrics_path: Path | None) -> str:
     tr, es, so, ca = m["tracking"], m["estimation"], m["solver"], m["camera"]
     status = m["status"] + (f" ({m['reason']})" if m["reason"] else "")
     rtf = m["realtime_factor"]
     settle = "never settled" if tr["settle_time_s"] is None else f"settled at {tr['settle_time_s']:.2f} s"
-    lines = [
+    first = (
         f"{m['scenario']} seed {m['seed']}: {status}; {m['sim_time_s']:.1f} s simulated in "
         f"{m['wall_time_s']:.2f} s ({rtf:.0f}x real time)"
         if rtf
-        else f"{m['scenario']}: {status}",
+        else f"{m['scenario']} seed {m['seed']}: {status}"
+    )
+    if m["status"] == "error":  # a crash: its figures (a steady part of a few steps) would mean nothing
+        ended = f"  ended       after {m['sim_time_s']:.2f} s simulated, {_n(ca['measurements'], 'frame')} in"
+        kept = [f"  recording   {rrd}"] if rrd is not None else []
+        kept += [f"  metrics     {metrics_path}"] if metrics_path is not None else []
+        return "\n".join([first, ended, *kept])
+    lines = [
+        first,
         f"  tracking    steady RMSE {_cm(tr['pos_rmse_steady_m'])}, steady max {_cm(tr['pos_err_max_steady_m'])}, "
         f"{settle}, final {_cm(tr['pos_err_final_m'])}",
         f"  estimation  position RMSE {_cm(es['pos_rmse_m'])}; prediction at the horizon RMSE "
         f"{_cm(m['prediction']['pos_rmse_horizon_m'])}",
-        f"  solver      {so['solves']} solves, {so['not_solved']} not solved, "
+        f"  solver      {_n(so['solves'], 'solve')}, {so['not_solved']} not solved, "
         f"median {so['solve_ms_median'] or 0:.2f} ms, p99 {so['solve_ms_p99'] or 0:.2f} ms"
         if so["solves"]
         else "  solver      none (the controller solves no problem)",
-        f"  camera      {ca['measurements']} frames, {ca['dropped']} dropped, {ca['rejected']} rejected"
+        f"  camera      {_n(ca['measurements'], 'frame')}, {ca['dropped']} dropped, {ca['rejected']} rejected"
         + (
             ""
             if ca.get("in_view_fraction") is None
             else f"; the car in the picture {100 * ca['in_view_fraction']:.1f} %"
         ),
     ]
+    if tr.get("acquired") is False:
+        lines.append("  acquired    never: no frame of the car")
+    elif (tr.get("acquire_s") or 0.0) > 0.0:  # the car was not in the first picture: the wait for it
+        lines.append(f"  acquired    the first frame taken at {tr['acquire_s']:.2f} s")
     lost = tr.get("losses") or 0
     if lost:  # the car lost: how often and how soon it was found again
         again = "" if tr["reacquire_s"] is None else f", the longest reacquired after {tr['reacquire_s']:.2f} s"
@@ -483,7 +548,14 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     failed = 0
     seen: dict[str, Path] = {}
-    for path in suite_files(args.scenarios):
+    files: list[Path] = []
+    for given in args.scenarios:  # a missing file or an empty folder is one error: the others are still checked
+        try:
+            files += [f for f in suite_files([given]) if all(not _same_file(f, other) for other in files)]
+        except ConfigError as exc:
+            _error(str(exc))
+            failed += 1
+    for path in files:
         try:
             scenario = load_scenario(path)
             if scenario.label in seen:  # as bench refuses it: results are grouped by name
@@ -528,7 +600,14 @@ COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line; the exit code. A reader that closes our stdout early (``quadtrack schema | head``) ends
-    the command quietly with 141, what a shell reports for ``seq`` or ``git log`` stopped by the closed pipe."""
+    the command quietly with 141, what a shell reports for ``seq`` or ``git log`` stopped by the closed pipe. The
+    current directory is importable, as with ``python -m`` (a plugin module beside the scenario: ``mymod:Cls``)."""
+    try:
+        here = os.getcwd()
+    except OSError:  # a working directory that was removed
+        here = ""
+    if here and not any(os.path.abspath(p or os.curdir) == here for p in sys.path):
+        sys.path.insert(0, here)
     try:
         code = _main(argv)
         sys.stdout.flush()  # a write the pipe refuses fails here, not in the interpreter's exit

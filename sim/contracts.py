@@ -8,7 +8,8 @@ controller turns the quad's ``FlightState`` and the reference into a ``Command``
 
 This module imports numpy and the standard library only: ``quadtrack.estimation``, ``quadtrack.control`` and the
 simulation all import it, and it imports none of them (nor MuJoCo, nor Rerun). World frame z up, body x forward,
-y left, z up, SI units, angles in rad, quaternions wxyz.
+y left, z up, SI units, angles in rad, quaternions wxyz. The attitude conversions a part needs (roll/pitch/yaw
+to a quaternion or a rotation matrix) are here too, in numpy (``rpy_to_quat``, ``rpy_to_matrix``).
 
 The parts, each a ``typing.Protocol`` (structural: implement the members, no base class to inherit):
 
@@ -23,8 +24,8 @@ The parts, each a ``typing.Protocol`` (structural: implement the members, no bas
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol, TypeVar
 
 import numpy as np
@@ -39,6 +40,44 @@ VEL = slice(3, 6)  # world velocity (m/s)
 ATT = slice(6, 9)  # roll, pitch, yaw (ZYX Euler angles, rad)
 RATE = slice(9, 12)  # body angular rates (rad/s)
 ROTORS = 4
+
+# -- the documented API: what a plugin may import of quadtrack (each numpy and the standard library only); the
+# examples import nothing else of it (tests/test_examples.py checks)
+PUBLIC_MODULES: tuple[str, ...] = (
+    "quadtrack.contracts",  # the messages and Protocols
+    "quadtrack.control.allocation",  # mixing: wrench <-> rotor thrusts (``Allocator``)
+    "quadtrack.control.saturation",  # saturation: the commanded acceleration, a deliverable wrench
+)
+
+
+# -- attitude: ZYX Euler angles (R = Rz(yaw) Ry(pitch) Rx(roll), body to world) -------------------------------
+def rpy_to_quat(roll: float, pitch: float, yaw: float) -> FloatArray:
+    """The unit quaternion wxyz of R = Rz(yaw) Ry(pitch) Rx(roll) (body to world)."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
+
+
+def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
+    """The rotation matrix (3, 3) R = Rz(yaw) Ry(pitch) Rx(roll), body to world: its columns are the body axes."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
 
 # -- the mission's phases (``quadtrack.control.landing``, ``quadtrack.control.grasp``); a tracking flight is
 # ``track`` throughout. A grasp closes the gripper on the payload (``grip``), lifts it to the tracking offset
@@ -71,6 +110,10 @@ class Airframe:
         rotor_time_constant_s: the rotors' first-order thrust lag (a known property of the motors; 0 is instant
             thrust). The one statement of it: the plant's actuators, the controller's model and the autopilot's
             command log all read it here.
+        rotor_thrust_coeff: k_f, each rotor's thrust per rotor speed squared, N / (rad/s)^2 (T = k_f w^2), for a
+            mixer that speaks rotor speeds; its reaction torque per speed squared is ``rotor_torque_coeffs``
+            (k_f times the yaw coefficient) and its speed range ``rotor_speed_min_radps``/``_max_radps``.
+            ``None``: not stated (quadtrack's MJCF states it: assets/README.md).
     """
 
     mass_kg: float
@@ -82,6 +125,7 @@ class Airframe:
     gravity_mps2: float = 9.81
     rotor_names: tuple[str, ...] = ("rotor_0", "rotor_1", "rotor_2", "rotor_3")
     rotor_time_constant_s: float = 0.0
+    rotor_thrust_coeff: float | None = None
 
     def __post_init__(self) -> None:
         shapes = {
@@ -102,6 +146,9 @@ class Airframe:
             raise ValueError("Airframe rotor_time_constant_s must be finite and >= 0")
         if np.any(self.thrust_max_n <= self.thrust_min_n):
             raise ValueError("Airframe thrust_max_n must exceed thrust_min_n")
+        k = self.rotor_thrust_coeff
+        if k is not None and not (math.isfinite(k) and k > 0.0):
+            raise ValueError("Airframe rotor_thrust_coeff must be finite and > 0 (or None: not stated)")
 
     @property
     def weight_n(self) -> float:
@@ -123,6 +170,41 @@ class Airframe:
         = T (y, -x, k)."""
         pos = self.rotor_positions_m
         return np.vstack([np.ones(ROTORS), pos[:, 1], -pos[:, 0], self.rotor_yaw_coeffs_m])
+
+    @property
+    def arm_lengths_m(self) -> FloatArray:
+        """(4,) each rotor's distance from the body z axis (its lever for roll and pitch)."""
+        return np.hypot(self.rotor_positions_m[:, 0], self.rotor_positions_m[:, 1])
+
+    def _thrust_coeff(self) -> float:
+        if self.rotor_thrust_coeff is None:
+            raise ValueError("this Airframe states no rotor_thrust_coeff (thrust per rotor speed squared)")
+        return self.rotor_thrust_coeff
+
+    @property
+    def rotor_torque_coeffs(self) -> FloatArray:
+        """(4,) each rotor's reaction yaw moment per rotor speed squared, N m / (rad/s)^2, signed as
+        ``rotor_yaw_coeffs_m`` (k_m = k k_f)."""
+        return self.rotor_yaw_coeffs_m * self._thrust_coeff()
+
+    @property
+    def rotor_speed_min_radps(self) -> FloatArray:
+        """(4,) the rotor speeds (rad/s) of ``thrust_min_n``."""
+        return self.rotor_speeds(self.thrust_min_n)
+
+    @property
+    def rotor_speed_max_radps(self) -> FloatArray:
+        """(4,) the rotor speeds (rad/s) of ``thrust_max_n``."""
+        return self.rotor_speeds(self.thrust_max_n)
+
+    def rotor_speeds(self, thrusts_n: FloatArray) -> FloatArray:
+        """Rotor speeds (rad/s) of rotor thrusts (N): sqrt(T / k_f), a negative thrust read as none."""
+        return np.sqrt(np.maximum(np.asarray(thrusts_n, dtype=float), 0.0) / self._thrust_coeff())
+
+    def rotor_thrusts(self, speeds_radps: FloatArray) -> FloatArray:
+        """Rotor thrusts (N) of rotor speeds (rad/s): k_f w^2, what ``Command.thrusts`` takes."""
+        w = np.asarray(speeds_radps, dtype=float)
+        return self._thrust_coeff() * w * w
 
 
 # == the car ================================================================================================
@@ -170,26 +252,55 @@ class CameraFrame:
 @dataclass(frozen=True, eq=False)
 class Observation:
     """Everything the autopilot receives at control time ``t``: its state measurement, a camera frame if one
-    arrived, whether a contact switch in its landing gear is closed, and whether its gripper's contact switch is
-    (something presses on the gripper's pad: an object it touches, or holds)."""
+    arrived, whether a contact switch in its landing gear is closed, whether its gripper's contact switch is
+    (something presses on the gripper's pad: an object it touches, or holds), and the message each of the
+    scenario's other sensors (``sensors``) delivered now, by the sensor's name (a sensor with nothing new is
+    absent)."""
 
     t: float
     state: StateMeasurement
     frame: CameraFrame | None
     gear_contact: bool = False
     gripper_contact: bool = False
+    messages: Mapping[str, Any] = field(default_factory=dict)
 
 
 # == the car estimator ========================================================================================
+# The names of a car state's entries (``CarEstimate.layout``) that quadtrack's predictors read; a layout may hold
+# other names too (an estimator's own quantities), which they ignore.
+STATE_NAMES: dict[str, str] = {
+    "x": "world position x (m)",
+    "y": "world position y (m)",
+    "z": "world position z (m)",
+    "yaw": "heading (rad)",
+    "v": "speed along the heading (m/s)",
+    "w": "heading rate (rad/s)",
+    "a": "acceleration along the heading (m/s^2)",
+    "vx": "world velocity x (m/s)",
+    "vy": "world velocity y (m/s)",
+    "vz": "world velocity z (m/s)",
+}
+PAPER_LAYOUT: tuple[str, ...] = ("x", "y", "z", "yaw", "v")  # the paper's unicycle
+CTRA_LAYOUT: tuple[str, ...] = ("x", "y", "z", "yaw", "v", "w", "a")  # constant turn rate and acceleration
+
+
+class IncompatibleEstimate(ValueError):
+    """A predictor cannot use an estimate: its state lacks what the predictor reads (``CarEstimate.layout``)."""
+
+
 @dataclass(frozen=True, eq=False)
 class CarEstimate:
     """The car estimate at time ``t``: world-frame position (3,), heading (rad, wrapped), speed (m/s), velocity
-    (3,), the estimator's full state ``x`` and its covariance ``P`` (``x[0:3]`` is the position, ``P[0:3, 0:3]``
-    its covariance, whatever else the state holds; quadtrack's model predictor extrapolates ``x`` read as
-    ``[x y z yaw v]`` or ``[x y z yaw v yaw_rate accel]``, so an estimator of another layout pairs with a predictor
-    of its own or the polynomial one), and mode probabilities (empty for a single model). An
-    estimator that carries its last posterior forward between frames may say which (``t_posterior``,
-    ``x_posterior``): a predictor extrapolating the same posterior at every step may then do so once."""
+    (3,), the estimator's full state ``x`` and its covariance ``P`` (``P[0:3, 0:3]`` the position's covariance),
+    and mode probabilities (empty for a single model).
+
+    ``layout`` names each entry of ``x`` (``STATE_NAMES``: ``"x", "y", "z", "yaw", "v", "w", "a"`` ..., e.g.
+    ``PAPER_LAYOUT``, ``CTRA_LAYOUT``, or ``("x", "y", "vx", "vy")``): a predictor that reads ``x`` reads it by
+    these names and refuses, naming what is missing, an estimate that lacks what it needs. An estimate without a
+    layout (``None``) is read as ``PAPER_LAYOUT`` or ``CTRA_LAYOUT`` by its length; of any other length it states
+    nothing a predictor could read. An estimator that carries its last posterior forward between frames may say
+    which (``t_posterior``, ``x_posterior``, of the same layout): a predictor extrapolating the same posterior at
+    every step may then do so once."""
 
     t: float
     position: FloatArray
@@ -201,10 +312,38 @@ class CarEstimate:
     mode_probabilities: FloatArray
     t_posterior: float = math.nan
     x_posterior: FloatArray | None = None
+    layout: tuple[str, ...] | None = None
 
     @property
     def position_cov(self) -> FloatArray:
         return self.P[0:3, 0:3]
+
+    def state_layout(self) -> tuple[str, ...] | None:
+        """The names of ``x``'s entries: ``layout``, else the one its length implies (5: ``PAPER_LAYOUT``, 7:
+        ``CTRA_LAYOUT``), else ``None`` (not stated)."""
+        if self.layout is not None:
+            return tuple(self.layout)
+        return {len(PAPER_LAYOUT): PAPER_LAYOUT, len(CTRA_LAYOUT): CTRA_LAYOUT}.get(int(np.shape(self.x)[0]))
+
+    def layout_problem(self, needs: tuple[str, ...] = ()) -> str | None:
+        """Why a part that reads ``needs`` of ``x`` by name cannot use this estimate (one sentence), or ``None``."""
+        n = int(np.shape(self.x)[0]) if np.ndim(self.x) == 1 else -1
+        if n < 0:
+            return f"its state x has shape {np.shape(self.x)}, not (n,)"
+        layout = self.state_layout()
+        if layout is None:
+            return (
+                f"its state x has {n} entries and no layout (CarEstimate.layout): an undeclared state is read as "
+                f"[{' '.join(PAPER_LAYOUT)}] or [{' '.join(CTRA_LAYOUT)}]"
+            )
+        if len(layout) != n:
+            return f"its layout names {len(layout)} entries ({', '.join(layout)}) for a state x of {n}"
+        if len(set(layout)) != len(layout):
+            return f"its layout ({', '.join(layout)}) names an entry twice"
+        missing = [name for name in needs if name not in layout]
+        if missing:
+            return f"its state ({', '.join(layout)}) has no {', '.join(missing)}"
+        return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,13 +384,17 @@ class CarEstimator(Protocol):
 @dataclass(frozen=True, eq=False)
 class Prediction:
     """The car's predicted path at ``times`` (N,) seconds from now: positions (N, 3) and velocities (N, 3) in the
-    world frame, headings (N,) in rad (continuous, not wrapped), and which method produced it."""
+    world frame, headings (N,) in rad (continuous, not wrapped), and which method produced it; a predictor that
+    knows them exactly may add the accelerations (N, 3) and heading rates (N,) (``None``: the autopilot takes
+    them from the velocities and headings by finite differences over the times)."""
 
     times: FloatArray
     positions: FloatArray
     velocities: FloatArray
     yaw: FloatArray
     source: str
+    accelerations: FloatArray | None = None
+    yaw_rates: FloatArray | None = None
 
 
 class Predictor(Protocol):
@@ -264,29 +407,60 @@ class Predictor(Protocol):
 
 # == the controller ===========================================================================================
 @dataclass(frozen=True, eq=False)
+class ReferencePoint:
+    """The point to track at one instant: world position (3,), velocity (3,), acceleration (3,), heading (rad)
+    and heading rate (rad/s): what a geometric or flatness-based controller feeds forward."""
+
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+    yaw: float
+    yaw_rate: float
+
+
+@dataclass(frozen=True, eq=False)
 class Reference:
     """What the quad should track at the future instants of the controller's ``horizon_times``: world positions
     (P, 3), velocities (P, 3), headings (P,) in rad (any branch), the altitude floor (P,) below which the
     quad must not go (-inf: none), and the point its down camera should keep in view at each instant (P, 3; the
-    car's predicted position; ``None``: nothing to keep in view). A controller may ignore ``look_at``."""
+    car's predicted position; ``None``: nothing to keep in view). A controller may ignore ``look_at``.
+
+    With them, the accelerations (P, 3) and heading rates (P,) at those instants, and ``now``: the point to track
+    at the state's time (position, velocity, acceleration, heading and heading rate). quadtrack's autopilot always
+    gives them (``None``: the autopilot that made the reference gives none)."""
 
     positions: FloatArray
     velocities: FloatArray
     yaw: FloatArray
     floor_m: FloatArray
     look_at: FloatArray | None = None
+    accelerations: FloatArray | None = None
+    yaw_rates: FloatArray | None = None
+    now: ReferencePoint | None = None
 
     @classmethod
     def hold(cls, position: FloatArray, yaw: float, steps: int) -> Reference:
         """Hover at ``position`` with heading ``yaw`` for ``steps`` instants, no floor."""
-        return cls(np.tile(position, (steps, 1)), np.zeros((steps, 3)), np.full(steps, yaw), np.full(steps, -np.inf))
+        position = np.asarray(position, dtype=float)
+        still = ReferencePoint(position.copy(), np.zeros(3), np.zeros(3), float(yaw), 0.0)
+        return cls(
+            np.tile(position, (steps, 1)),
+            np.zeros((steps, 3)),
+            np.full(steps, yaw),
+            np.full(steps, -np.inf),
+            accelerations=np.zeros((steps, 3)),
+            yaw_rates=np.zeros(steps),
+            now=still,
+        )
 
 
 @dataclass(frozen=True, eq=False)
 class FlightState:
     """The state the autopilot flies on at time ``t``: ``x`` (12,) laid out by the slices ``POS, VEL, ATT,
     RATE`` (world position, velocity, roll/pitch/yaw, body rates), and the wrench deviation from hover that the
-    rotors deliver now (4,; the commands seen through the rotors' lag, equal to the last command without one)."""
+    rotors deliver now (4,; the commands seen through the rotors' lag, equal to the last command without one).
+    The attitude is also given as a unit quaternion wxyz (``quat_wxyz``) and a rotation matrix, body to world
+    (``rotation``), both of the ZYX angles."""
 
     t: float
     x: FloatArray
@@ -307,6 +481,18 @@ class FlightState:
     @property
     def body_rates(self) -> FloatArray:
         return self.x[RATE]
+
+    @property
+    def quat_wxyz(self) -> FloatArray:
+        """The attitude as a unit quaternion wxyz (body to world)."""
+        roll, pitch, yaw = (float(a) for a in self.x[ATT])
+        return rpy_to_quat(roll, pitch, yaw)
+
+    @property
+    def rotation(self) -> FloatArray:
+        """The attitude as a rotation matrix (3, 3), body to world (its columns: the body's axes in the world)."""
+        roll, pitch, yaw = (float(a) for a in self.x[ATT])
+        return rpy_to_matrix(roll, pitch, yaw)
 
 
 @dataclass(frozen=True, eq=False)
@@ -544,3 +730,171 @@ class Sensor(Protocol[MessageT_co]):
         """A message delivered by ``t`` and not read before (``None``: nothing new): the newest of them (the state
         sensor), or the oldest, one per read (the camera)."""
         ...
+
+
+# == the simulated side's components ==========================================================================
+# The world a flight is judged in is made of components as the flight software is made of parts: a car model (the
+# target's ground truth), sensors (what the quad receives) and, later, missions. Each is a plugin of its group
+# (``quadtrack.cars``, ``quadtrack.sensors``), named by a scenario's ``kind`` with its ``params``, built by calling
+# ``plugin(context, params)`` as a flight part is. quadtrack's own (the unicycle, the replay, the state sensor, the
+# camera shim and the rendered camera) are registered the same way.
+class CarModel(Protocol):
+    """The car's ground truth: a planar vehicle on flat ground, advanced by the plant at the physics rate.
+
+    Its poses are the truth the metrics judge the flight against and the plant puts the car's MuJoCo body on; the
+    sensors see it through ``SensedTruth``. It shares no code with any estimator's motion model."""
+
+    @property
+    def time(self) -> float:
+        """The truth's clock (s): the physics steps advanced times the physics period."""
+        ...
+
+    @property
+    def position(self) -> FloatArray:
+        """World position (3,) of the car's origin (on the ground)."""
+        ...
+
+    @property
+    def velocity(self) -> FloatArray:
+        """World velocity (3,) (m/s)."""
+        ...
+
+    @property
+    def yaw(self) -> float:
+        """Heading (rad, wrapped to [-pi, pi))."""
+        ...
+
+    @property
+    def speed(self) -> float:
+        """Speed along its heading (m/s, >= 0)."""
+        ...
+
+    @property
+    def yaw_rate(self) -> float:
+        """Heading rate now (rad/s)."""
+        ...
+
+    def pose(self) -> tuple[float, float, float, float]:
+        """``(x, y, z, yaw)`` now, yaw continuous (not wrapped), for placing the car's body."""
+        ...
+
+    def advance(self, steps: int = 1) -> None:
+        """Advance the truth by ``steps`` physics periods."""
+        ...
+
+    def inputs_at(self, t: float) -> tuple[float, float]:
+        """The (yaw rate rad/s, acceleration m/s^2) the car drives with at time ``t``: what a predictor told the
+        car's inputs (``estimator.inputs: known``) gets. A model that cannot know them ahead returns its best
+        statement of them (the replay: its track's)."""
+        ...
+
+
+@dataclass(frozen=True)
+class TraceColumn:
+    """A column a world component adds to the run's trace (optional: a component with a ``columns`` tuple of these
+    gives its values each control step from ``row()``, a mapping by column name; ``summary(columns)``, given its
+    columns' filled rows by name, may return its section of the metrics JSON, under ``components``). The trace
+    names it after the component: ``car.NAME``, ``sensors.GPS.NAME``. ``shape`` is a row's, ``dtype`` float, bool
+    or int."""
+
+    name: str
+    shape: tuple[int, ...]
+    unit: str
+    meaning: str
+    dtype: type = float
+
+
+@dataclass(frozen=True, eq=False)
+class CarContext:
+    """What a car model is built from: the physics period and steps per control period, how long it must be able to
+    drive (the run and a margin: a predictor told the inputs looks a horizon past the end), two random streams of
+    its own (``rng`` for its noise, ``driver_rng`` for inputs drawn apart from it), the scenario (its ``car``
+    section: ``start``, ``program``, ``process_noise`` ...) and the folder of the scenario file (relative paths in
+    params are read from there; ``None``: the working directory)."""
+
+    physics_dt: float
+    physics_per_control: int
+    control_dt: float
+    drive_s: float
+    rng: np.random.Generator
+    driver_rng: np.random.Generator
+    scenario: Any
+    base_dir: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class SensorContext:
+    """What a sensor is built from: the loop's periods, its own random stream, the scenario, the simulated world
+    (``quadtrack.world.World``, for a sensor that renders; most need nothing of it) and the car fiducial's height
+    above the car's origin (m)."""
+
+    control_dt: float
+    physics_dt: float
+    camera_dt: float
+    rng: np.random.Generator
+    scenario: Any
+    world: Any = None
+    marker_height_m: float = 0.0
+
+
+# == missions: what a flight is for ============================================================================
+# A mission turns the car's estimate into what the flight does besides tracking it: quadtrack's own are ``track``
+# (the offset, throughout), ``land`` (on the car's roof pad) and ``grasp`` (the payload off it); a plugin of the
+# ``quadtrack.missions`` group, named by ``quad.mission.kind`` with its ``quad.mission.params``, is built as
+# ``plugin(context: MissionContext, params)``. quadtrack's autopilot asks its mission each control step.
+@dataclass(frozen=True, eq=False)
+class MissionInput:
+    """What a mission sees at a control step: the time, the quad's own state (the 12-vector the autopilot flies
+    on: ``POS``, ``VEL``, ``ATT``, ``RATE``), the car's estimate now (``None`` before its first frame), how long ago
+    the last camera frame came (s; inf before the first) and the step's observation (contact switches, the
+    other sensors' messages)."""
+
+    t: float
+    state: FloatArray
+    car: CarEstimate | None
+    frame_age_s: float
+    observation: Observation
+
+
+@dataclass(frozen=True, eq=False)
+class MissionPlan:
+    """What a mission asks of one step. Either heights over the car: the quad's height above the car's origin at the
+    horizon's instants (P,), its rate (P,) and the altitude floor above the car's origin (P,), at the tracking
+    offset or over the car's centre (``centred``); or a ``reference`` of its own that replaces the car's (a point to
+    hover over, a path to fly). ``idle``: the rotors at their least thrust (standing on the pad); ``grip``: the
+    gripper on. ``phase`` is one of ``PHASES``."""
+
+    phase: Phase = "track"
+    heights: FloatArray | None = None
+    rates: FloatArray | None = None
+    floors: FloatArray | None = None
+    centred: bool = False
+    idle: bool = False
+    grip: bool = False
+    reference: Reference | None = None
+
+
+class Mission(Protocol):
+    """What the flight is for, asked once per control step (``None``: track the car at the offset, as usual)."""
+
+    @property
+    def phase(self) -> Phase:
+        """The phase now (one of ``PHASES``)."""
+        ...
+
+    def step(self, now: MissionInput) -> MissionPlan | None: ...
+
+
+@dataclass(frozen=True, eq=False)
+class MissionContext:
+    """What a mission is built from: the control period, the controller's horizon times (P,), the tracking offset
+    (3,), the altitude floor above the car's origin while tracking, the airframe, the mounting (camera, gear and the
+    car's roof) and the scenario."""
+
+    control_dt: float
+    horizon_times: FloatArray
+    offset_m: tuple[float, float, float]
+    floor_above_car_m: float
+    airframe: Airframe
+    mounting: Mounting | None
+    scenario: Any

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -12,14 +12,24 @@ import numpy as np
 from quadtrack import plugins
 from quadtrack.aero import Air
 from quadtrack.camera import Camera
-from quadtrack.car import UnicycleCar
-from quadtrack.contracts import Autopilot, CarEstimator, Controller, Mounting, PartContext, Predictor
+from quadtrack.contracts import (
+    Autopilot,
+    CarContext,
+    CarEstimator,
+    CarModel,
+    Controller,
+    Mounting,
+    PartContext,
+    Predictor,
+    Sensor,
+    SensorContext,
+    StateMeasurement,
+)
 from quadtrack.control.allocation import Allocator
 from quadtrack.geometry import yaw_to_quat
 from quadtrack.loop import LoopConfig, Outcome, Recorder, Trace, run
 from quadtrack.plant import Plant
 from quadtrack.scenario import Scenario
-from quadtrack.sensing import ExactStateSensor, StateSensor
 from quadtrack.world import AirframeChanges, World, camera_fov_deg, car_marker, load_model, read_airframe
 
 # A random drive is drawn this far past the run's end, so that a predictor given the car's future inputs
@@ -81,27 +91,34 @@ def build(
         )
     )
 
-    program = scenario.car.to_program(scenario.duration_s + HORIZON_MARGIN_S, rates.control_dt, driver_rng)
-    car = UnicycleCar(
-        scenario.car.start_state(),
-        program,
-        scenario.car.process_noise,
+    car_context = CarContext(
         rates.physics_dt,
         rates.physics_per_control,
+        rates.control_dt,
+        scenario.duration_s + HORIZON_MARGIN_S,
         car_rng,
-        scenario.car.limits(),
+        driver_rng,
+        scenario,
+        scenario.base_dir,
     )
+    car: CarModel = component("car", scenario.car.kind, scenario.car.params, car_context)
     marker_height, marker_side = car_marker(world.model)
-    if scenario.camera.kind == "rendered":
-        from quadtrack.vision import RenderedCamera  # OpenCV: the [vision] extra
 
-        camera: Camera = RenderedCamera(scenario.camera, rates, camera_rng, world)
-    else:
-        camera = Camera(scenario.camera, rates, camera_rng, marker_height)
+    def sensor_context(stream: np.random.Generator) -> SensorContext:
+        return SensorContext(
+            rates.control_dt, rates.physics_dt, 1.0 / rates.camera_hz, stream, scenario, world, marker_height
+        )
+
+    camera: Camera = component("sensor", scenario.camera.kind, {}, sensor_context(camera_rng))
     air = None if scenario.world.still else Air(scenario.world, air_rng)
-    sensing = scenario.quad.sensing
-    sensor = ExactStateSensor(rates.control_dt) if sensing is None else StateSensor(sensing, sensor_rng)
-    plant = Plant(world, car, camera, sensor, rates, air)
+    sensor: Sensor[StateMeasurement] = component("sensor", "state", {}, sensor_context(sensor_rng))
+    # each further sensor its own stream, spawned after the five above (which stay what they were)
+    streams = rng.spawn(len(scenario.sensors))
+    others: dict[str, Sensor[object]] = {
+        name: component("sensor", section.kind, section.params, sensor_context(stream))
+        for (name, section), stream in zip(scenario.sensors.items(), streams, strict=True)
+    }
+    plant = Plant(world, car, camera, sensor, rates, air, others)
     q = scenario.quad.start
     world.set_quad_pose(np.array([q.x_m, q.y_m, q.z_m]), yaw_to_quat(math.radians(q.yaw_deg)))
 
@@ -141,7 +158,7 @@ def build(
             made = plugins.make(spec, ctx, section.params)
         return plugins.guard(role, made, spec)
 
-    ctx = PartContext(rates.control_dt, airframe, program.inputs_at, scenario, mounting, part)  # type: ignore[arg-type]
+    ctx = PartContext(rates.control_dt, airframe, car.inputs_at, scenario, mounting, part)  # type: ignore[arg-type]
     try:
         flight: Any = part("autopilot")
     except plugins.PluginFault as fault:
@@ -155,6 +172,11 @@ def build(
         landing=scenario.quad.mission.kind == "land",
     )
     return Parts(plant, flight, config, plugins.algorithm_record(scenario.algorithm(), used))
+
+
+def component(role: plugins.Role, kind: str, params: Mapping[str, Any], context: object) -> Any:
+    """A world component (a car model, a sensor) built from its plugin; a ``PluginFault`` if it cannot be."""
+    return plugins.make(plugins.resolve(role, kind), context, params)
 
 
 def _camera_fov(scenario: Scenario, world: World) -> tuple[float, float]:

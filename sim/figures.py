@@ -1,10 +1,11 @@
-"""Benchmark and sweep figures (matplotlib, headless): the paper's Fig. 3 and Fig. 2, a sweep's heat map and Pareto
-plot. matplotlib is imported when a figure is drawn (the data types here are what the runner's workers send)."""
+"""Benchmark and sweep figures (matplotlib, headless): the paper's Fig. 3 and Fig. 2 (each naming the algorithm
+combination it shows), a leaderboard's combinations side by side per suite, a sweep's heat map and Pareto plot.
+matplotlib is imported when a figure is drawn (the data types here are what the runner's workers send)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,11 +18,13 @@ from quadtrack.metrics import SETTLE_M, steady_start
 
 @dataclass(frozen=True, eq=False)
 class ErrorCurves:
-    """Tracking-error norms (trials, K) of one scenario at times t (K,)."""
+    """Tracking-error norms (trials, K) of one scenario at times t (K,), flown by the algorithm combination
+    ``combination``."""
 
     label: str
     t: FloatArray
     norms: FloatArray
+    combination: str = "default"
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,7 +64,7 @@ def _base(label: str) -> str:
 
 def _band(c: ErrorCurves, ax: Any, sl: slice, scale: float = 100.0) -> None:
     mean, std = c.norms.mean(axis=0) * scale, c.norms.std(axis=0) * scale
-    variant = c.label[len(_base(c.label)) :] or "default"
+    variant = c.label[len(_base(c.label)) :] or c.combination
     (line,) = ax.plot(c.t[sl], mean[sl], lw=1.3, label=f"{variant} ({c.norms.shape[0]} trials)")
     ax.fill_between(
         c.t[sl], np.maximum(mean[sl] - std[sl], 0.0), mean[sl] + std[sl], color=line.get_color(), alpha=0.2, lw=0
@@ -217,6 +220,55 @@ def draw(figure: Figure) -> Path:
     else:
         tracking_error_figure(figure.curves, figure.path, figure.title)
     return figure.path
+
+
+# -- a leaderboard's figure ----------------------------------------------------------------------------------
+def leaderboard_figure(
+    path: Path, suites: Sequence[str], combinations: Sequence[str], rmse_cm: Mapping[tuple[str, str], Sequence[float]]
+) -> None:
+    """Each suite's steady RMSE (cm) per combination side by side: a box over the runs (``rmse_cm[suite, label]``:
+    median and quartiles, whiskers to the least and the largest), each run a dot, the mean a diamond; a log scale
+    when the values span more than a decade. A combination without runs on a suite leaves its place empty."""
+    plt = pyplot()
+    from matplotlib.patches import Patch
+
+    n = max(len(combinations), 1)
+    width = 0.8 / n
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.0 + len(suites) * (0.6 + 0.45 * n)), 4.8), dpi=110)
+    colors = [f"C{i % 10}" for i in range(len(combinations))]
+    every: list[float] = []
+    for j, label in enumerate(combinations):
+        for i, suite in enumerate(suites):
+            values = [v for v in rmse_cm.get((suite, label), ()) if math.isfinite(v)]
+            if not values:
+                continue
+            every += values
+            x = i + (j - (n - 1) / 2.0) * width
+            box = ax.boxplot(
+                [values], positions=[x], widths=0.8 * width, whis=(0, 100), patch_artist=True, showfliers=False
+            )
+            for patch in box["boxes"]:
+                patch.set(facecolor=colors[j], alpha=0.35, edgecolor=colors[j])
+            for part in ("whiskers", "caps", "medians"):
+                for line in box[part]:
+                    line.set(color=colors[j])
+            ax.scatter(np.full(len(values), x), values, s=10, color=colors[j], zorder=3)
+            ax.scatter([x], [float(np.mean(values))], marker="D", s=22, color="black", zorder=4)
+    if every and min(every) > 0 and max(every) > 10 * min(every):
+        ax.set_yscale("log")
+    else:
+        ax.set_ylim(bottom=0.0)
+    ax.set_xticks(range(len(suites)), list(suites))
+    ax.set_xlim(-0.6, len(suites) - 0.4)
+    ax.set_xlabel("suite")
+    ax.set_ylabel("steady RMSE (cm), lower is better")
+    ax.set_title("Steady RMSE per suite and combination (box: quartiles, whiskers: range, dots: runs, diamond: mean)")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(handles=[Patch(facecolor=c, alpha=0.5, label=lbl) for c, lbl in zip(colors, combinations, strict=True)])
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
 
 
 # -- a sweep's figures ---------------------------------------------------------------------------------------

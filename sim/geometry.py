@@ -3,10 +3,13 @@
 Conventions: world frame z up; quaternions wxyz (MuJoCo's order); Euler angles ZYX, R = Rz(yaw) Ry(pitch)
 Rx(roll), returned as (roll, pitch, yaw); angles wrapped to (-pi, pi].
 
-Array functions use scipy's ``Rotation``. The scalar functions run on the per-step path (a quaternion to Euler
-angles once per control step): scipy's ``Rotation`` costs about 25 us per single conversion here against about
-1 us for these few lines of ``math``, so they are written out once, here, and ``tests/test_geometry.py`` checks
-them against scipy. Pure numpy/scipy: estimation and control import this module.
+The scalar functions run on the per-step path (a quaternion to Euler angles once per control step): scipy's
+``Rotation`` costs about 25 us per single conversion here against about 1 us for these few lines of ``math``, so
+they are written out once, here, and ``tests/test_geometry.py`` checks them against scipy. The array functions
+the recording uses are numpy, the same operations as scipy's ``Rotation`` (``tests/test_startup.py`` checks them
+equal to it bit for bit): importing ``scipy.spatial`` would cost every run most of a second. ``quats_to_rpy``,
+which no run calls, imports scipy's ``Rotation`` when called. Pure numpy/scipy: estimation and control import
+this module.
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
+
+from quadtrack.contracts import rpy_to_quat as rpy_to_quat  # the one implementation (the contracts are numpy only)
 
 FloatArray = NDArray[np.float64]
 
@@ -61,21 +65,6 @@ def quat_to_rpy(quat_wxyz: FloatArray) -> FloatArray:
     return np.array([roll, pitch, yaw])
 
 
-def rpy_to_quat(roll: float, pitch: float, yaw: float) -> FloatArray:
-    """Quaternion wxyz of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return np.array(
-        [
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        ]
-    )
-
-
 def yaw_to_quat(yaw: float) -> FloatArray:
     """Quaternion wxyz of a rotation by ``yaw`` about world z."""
     return np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
@@ -99,22 +88,45 @@ def tilt_cos(quat_wxyz: FloatArray) -> float:
     return 1.0 - 2.0 * (x * x + y * y)
 
 
-# -- arrays (scipy) -------------------------------------------------------------------------------------------
+# -- arrays ---------------------------------------------------------------------------------------------------
 def quats_to_rpy(quats_wxyz: np.ndarray) -> FloatArray:
     """(N, 3) roll, pitch, yaw of (N, 4) quaternions wxyz."""
+    from scipy.spatial.transform import Rotation  # here, not at the top: no run calls this (see the docstring)
+
     zyx = Rotation.from_quat(np.asarray(quats_wxyz, dtype=float), scalar_first=True).as_euler("ZYX")
     return np.asarray(zyx[..., ::-1], dtype=float)
 
 
 def yaws_to_quats(yaws: np.ndarray) -> FloatArray:
     """(N, 4) quaternions wxyz of rotations by ``yaws`` (N,) about world z."""
-    angles = np.asarray(yaws, dtype=float).reshape(-1, 1)
-    return np.asarray(Rotation.from_euler("z", angles).as_quat(scalar_first=True))
+    half = 0.5 * np.asarray(yaws, dtype=float).reshape(-1)
+    zero = np.zeros_like(half)
+    return np.stack([np.cos(half), zero, zero, np.sin(half)], axis=-1)
 
 
 def matrices_to_quats(matrices: np.ndarray) -> FloatArray:
-    """(N, 4) quaternions wxyz of (N, 3, 3) rotation matrices."""
-    return np.asarray(Rotation.from_matrix(np.asarray(matrices, dtype=float)).as_quat(scalar_first=True))
+    """(N, 4) quaternions wxyz of (N, 3, 3) rotation matrices (orthonormal, determinant +1).
+
+    The branch of the largest of the diagonal and the trace (Shepperd's method), normalized: scipy's
+    ``Rotation.from_matrix`` for rotation matrices, operation for operation. Unlike scipy it does not check the
+    determinant nor orthonormalize a matrix that is not a rotation.
+    """
+    m = np.asarray(matrices, dtype=float)
+    trace = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    choice = np.argmax(np.stack([m[..., 0, 0], m[..., 1, 1], m[..., 2, 2], trace], axis=-1), axis=-1)
+    m10, m01, m20, m02, m21, m12 = m[..., 1, 0], m[..., 0, 1], m[..., 2, 0], m[..., 0, 2], m[..., 2, 1], m[..., 1, 2]
+    branches = np.stack(  # (..., 4 branches, xyzw)
+        [
+            np.stack([1 - trace + 2 * m[..., 0, 0], m10 + m01, m20 + m02, m21 - m12], axis=-1),
+            np.stack([m10 + m01, 1 - trace + 2 * m[..., 1, 1], m21 + m12, m02 - m20], axis=-1),
+            np.stack([m20 + m02, m21 + m12, 1 - trace + 2 * m[..., 2, 2], m10 - m01], axis=-1),
+            np.stack([m21 - m12, m02 - m20, m10 - m01, 1 + trace], axis=-1),
+        ],
+        axis=-2,
+    )
+    xyzw = np.take_along_axis(branches, choice[..., None, None], axis=-2)[..., 0, :]
+    xyzw = xyzw / np.linalg.norm(xyzw, axis=-1, keepdims=True)
+    return np.asarray(xyzw[..., [3, 0, 1, 2]])
 
 
 def pose_covariance_turned(covariance: FloatArray, rotation: FloatArray) -> FloatArray:

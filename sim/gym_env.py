@@ -36,6 +36,11 @@ One episode is one run of the scenario, stepped by the policy through the same l
   them the next episode's recording replaces it). ``env.unwrapped.metrics()`` is the last finished episode's
   metrics (the JSON record ``quadtrack run --metrics`` writes), also ``info["metrics"]`` at its last step. An
   episode reset or closed before its end finishes as ``interrupted``.
+
+``TrackVecEnv`` is the id's vector env (``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode=
+"vector_entry_point", scenario=...)``): N worlds in one process, stepped by ``quadtrack.vec_env.Worlds`` (the
+``sensors`` observation, the ``thrusts`` and ``ctbr`` actions; world i of seed s is ``TrackEnv``'s episode of seed s,
+bit for bit), with ``randomize`` to draw scenario keys per world at each reset.
 """
 
 from __future__ import annotations
@@ -474,4 +479,144 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         ).to_dict()
 
 
-gym.register(id=ENV_ID, entry_point="quadtrack.gym_env:TrackEnv")
+class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
+    """N worlds of ``quadtrack/Track-v0`` in one process (``quadtrack.vec_env.Worlds`` steps them), made by
+    ``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point", scenario=...)``: the ``sensors``
+    observation, the ``thrusts`` or ``ctbr`` action, ``TrackEnv``'s reward and ends. World i of ``reset(seed=s)``
+    runs seed s + i, and its k-th next episode seed s + i + k N (without a seed: the scenario's seed for s).
+    ``randomize`` draws scenario keys per world at each reset (``quadtrack.vec_env``). Autoreset: ``NEXT_STEP``
+    (Gymnasium's default: the step after a world's episode ends returns its next episode's first observation,
+    reward 0, neither terminated nor truncated) or ``SAME_STEP`` (reset at once; the last observation in
+    ``info["final_obs"]``, its info in ``info["final_info"]``). ``info`` holds per world ``t``, ``seed``,
+    ``tracking_error_m`` and ``status`` (with their ``_`` masks). ``nthread``: MuJoCo's threads (default
+    ``min(2, N)``); ``max_episode_steps`` is taken for ``make_vec``'s sake and unused (``duration_s`` truncates)."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        scenario: str | os.PathLike[str] | Scenario,
+        overrides: Sequence[str] = (),
+        observation: ObservationMode = "sensors",
+        action: ActionMode = "thrusts",
+        randomize: dict[str, Any] | None = None,
+        error_weight: float = 1.0,
+        effort_weight: float = 0.1,
+        crash_penalty: float = 100.0,
+        max_rates_rps: tuple[float, float, float] = (3.0, 3.0, 1.5),
+        rate_gains: RateGains | None = None,
+        autoreset_mode: gym.vector.AutoresetMode | str = gym.vector.AutoresetMode.NEXT_STEP,
+        nthread: int | None = None,
+        max_episode_steps: int | None = None,
+    ) -> None:
+        from quadtrack.vec_env import Worlds
+
+        if observation != "sensors":
+            raise ValueError(f"the vector env's observation is 'sensors', got {observation!r}")
+        mode = gym.vector.AutoresetMode(autoreset_mode)
+        if mode == gym.vector.AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode: NEXT_STEP or SAME_STEP")
+        self.metadata = {"autoreset_mode": mode}
+        self.worlds = Worlds(
+            num_envs,
+            Path(scenario) if not isinstance(scenario, Scenario) else scenario,
+            overrides,
+            str(action),
+            randomize,
+            error_weight,
+            effort_weight,
+            crash_penalty,
+            max_rates_rps,
+            rate_gains,
+            nthread,
+        )
+        self.num_envs = num_envs
+        self.scenario = self.worlds.scenarios.base
+        self.airframe = self.worlds.airframe
+        self.fields = layout("sensors", 0)
+        size = max(s.stop for s in self.fields.values())
+        low, high = np.full(size, -np.inf), np.full(size, np.inf)
+        for name in FLAGS:
+            if name in self.fields:
+                low[self.fields[name]], high[self.fields[name]] = 0.0, 1.0
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float64)
+        if action == "thrusts":
+            self.single_action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+        else:
+            bound = np.concatenate([[1.0], np.asarray(max_rates_rps, dtype=float)]).astype(np.float32)
+            self.single_action_space = spaces.Box(-bound, bound, dtype=np.float32)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+        self._next_seed = np.arange(num_envs, dtype=np.int64) + self.scenario.seed
+        self._done = np.zeros(num_envs, dtype=bool)  # NEXT_STEP: reset at the next step
+        self._all = np.arange(num_envs)
+
+    def reset(
+        self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if seed is not None:
+            first = np.asarray([seed + i for i in range(n)] if isinstance(seed, int) else list(seed), dtype=np.int64)
+            if first.shape != (n,):
+                raise ValueError(f"seed: an int or {n} ints, got {seed!r}")
+            self._next_seed = first
+        ids = self._all
+        if options is not None and "reset_mask" in options:
+            ids = self._all[np.asarray(options["reset_mask"], dtype=bool)]
+        self._begin(ids)
+        return self.worlds.obs.copy(), self._info()
+
+    def _begin(self, ids: np.ndarray) -> None:
+        seeds = self._next_seed[ids].copy()
+        self._next_seed[ids] += self.num_envs
+        self.worlds.reset(ids, seeds.tolist())
+        self._done[ids] = False
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        n, worlds = self.num_envs, self.worlds
+        actions = np.asarray(actions)
+        obs = np.empty((n, worlds.obs.shape[1]))
+        reward = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        restart = self._all[self._done]
+        go = self._all[~self._done]
+        if restart.size:
+            self._begin(restart)
+            obs[restart] = worlds.obs[restart]
+        o, r, te, tr = worlds.step(go, actions[go])
+        obs[go], reward[go], terminated[go], truncated[go] = o, r, te, tr
+        done = terminated | truncated
+        info = self._info()
+        if self.metadata["autoreset_mode"] == gym.vector.AutoresetMode.SAME_STEP and done.any():
+            final = self._all[done]
+            info["final_obs"] = np.array([obs[i] if done[i] else None for i in range(n)], dtype=object)
+            info["_final_obs"] = done.copy()
+            info["final_info"] = self._info()
+            info["_final_info"] = done.copy()
+            self._begin(final)
+            obs[final] = worlds.obs[final]
+            for key in ("t", "seed", "tracking_error_m", "status"):
+                info[key] = self._info()[key]
+        else:
+            self._done = done
+        return obs, reward, terminated, truncated, info
+
+    def _info(self) -> dict[str, Any]:
+        w, n = self.worlds, self.num_envs
+        mask = np.ones(n, dtype=bool)
+        return {
+            "t": w.k * w.dt,
+            "_t": mask,
+            "seed": w.seed.copy(),
+            "_seed": mask,
+            "tracking_error_m": w.error.copy(),
+            "_tracking_error_m": mask,
+            "status": w.status.copy(),
+            "_status": mask,
+        }
+
+    def close(self, **kwargs: Any) -> None:
+        super().close(**kwargs)
+
+
+gym.register(id=ENV_ID, entry_point="quadtrack.gym_env:TrackEnv", vector_entry_point="quadtrack.gym_env:TrackVecEnv")

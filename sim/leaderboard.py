@@ -12,10 +12,13 @@ Every scenario of the suites runs for every combination (its overrides after the
 combination's runs go to ``OUT/LABEL/`` with what a bench writes there (``results.jsonl``, ``summary.md``, the
 figures), so two combinations never overwrite each other; ``OUT/leaderboard.md`` (also printed) and
 ``OUT/leaderboard.csv`` hold the table: a row per suite and combination with the runs, the runs not ok, the
-steady RMSE (mean ± std over the runs), the worst steady maximum and the solver's p99. A run's suite is its
-scenario name up to the first ``-`` (``paper-straight-1.25``: ``paper``). ``--results`` makes the same table
-from earlier results files, ``--export`` writes the runs as CSV or Parquet, one row per run with flattened dotted
-columns.
+steady RMSE (mean ± std over the runs), the worst steady maximum and the solver's p99; ``OUT/leaderboard.png``
+draws each suite's steady RMSE per combination side by side (a box over the runs). A run's suite is the folder
+its scenario file was read from (``scenarios/paper/straight_1.25.yaml``: ``paper``), which the bench writes into
+each result line (``suite``); a line without one (an older bench's) falls back to its scenario name up to the
+first ``-``. ``--results`` makes the same table from earlier results files, each run counted once (a combination,
+scenario and seed read twice, from overlapping files, is kept the first time and said); ``--export`` writes the
+runs as CSV or Parquet, one row per run with flattened dotted columns.
 """
 
 from __future__ import annotations
@@ -34,10 +37,13 @@ from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from quadtrack.errors import ConfigError
 from quadtrack.report import Collected, Stat, lookup, stat, summary_markdown, table
+
+if TYPE_CHECKING:  # the runner's result type: not for --help
+    from quadtrack.runner import JobResult
 
 __all__ = [
     "COMPARE_MARKER",
@@ -52,11 +58,14 @@ __all__ = [
     "read_runs",
     "run_compare",
     "run_label",
+    "run_suite",
     "suite_of",
+    "suite_of_path",
 ]
 
 DEFAULT_LABEL = "default"
 COMPARE_MARKER = ".quadtrack-compare"  # in a compare's --out: the combination directories it wrote, one a line
+FIGURE = "leaderboard.png"  # in a compare's --out, beside leaderboard.md: the combinations side by side per suite
 LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_+-]{0,63}")
 LABEL_KEYS = ("label", "algorithm_label")  # the scenario key that names the combination (the lead's name first)
 DOTTED_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
@@ -181,8 +190,41 @@ def run_label(record: dict[str, Any], fallback: str = DEFAULT_LABEL) -> str:
 
 
 def suite_of(scenario: str) -> str:
-    """A scenario's suite: its name up to the first ``-`` (``hard-accel-14``: ``hard``)."""
+    """The suite of a result line without one (an older bench's): its scenario name up to the first ``-``
+    (``hard-accel-14``: ``hard``)."""
     return scenario.split("-", 1)[0]
+
+
+def combination_name(collected: dict[str, Collected]) -> str:
+    """The algorithm combination a bench's runs flew (``run_label``; several joined by ``, ``)."""
+    labels = {run_label(m) for c in collected.values() for m in c.metrics}
+    return ", ".join(sorted(labels)) or DEFAULT_LABEL
+
+
+def suite_of_path(path: str | Path) -> str:
+    """A scenario file's suite: the name of the folder it is read from (``scenarios/hard/accel_14.yaml``:
+    ``hard``, however the bench was given it)."""
+    return Path(path).absolute().parent.name or "scenarios"
+
+
+def run_suite(line: dict[str, Any]) -> str:
+    """A result line's suite: its ``suite`` (the bench writes the folder its scenario was read from), else its
+    scenario name's prefix (``suite_of``)."""
+    suite = line.get("suite")
+    return suite if isinstance(suite, str) and suite else suite_of(line["scenario"])
+
+
+def with_suite(result: JobResult) -> dict[str, Any]:
+    """A finished job's result line with its suite (``suite_of_path`` of its scenario file), after its scenario
+    name and seed; the line itself, for the results file, the summary and the gate alike."""
+    metrics: dict[str, Any] = result.metrics
+    if "suite" not in metrics:
+        items = list(metrics.items())
+        at = next((i + 1 for i, (key, _) in enumerate(items) if key == "seed"), len(items))
+        items.insert(at, ("suite", suite_of_path(result.job.path)))
+        metrics.clear()
+        metrics.update(items)
+    return metrics
 
 
 def compare_labels(out: Path) -> list[str]:
@@ -228,6 +270,7 @@ def read_runs(paths: Sequence[Path]) -> list[tuple[str, dict[str, Any]]]:
     from quadtrack.runner import read_results
 
     runs: list[tuple[str, dict[str, Any]]] = []
+    first: dict[tuple[str, str, Any], Path] = {}  # (combination, scenario, seed): the file that gave it first
     for path in results_files(paths):
         lines = read_results(path, _result_line)
         for number, line in enumerate(lines, 1):
@@ -236,9 +279,25 @@ def read_runs(paths: Sequence[Path]) -> list[tuple[str, dict[str, Any]]]:
         if not lines:
             raise ConfigError("holds no complete result lines", source=str(path))
         fallback = fallback_label(path)
-        runs += [(run_label(line, fallback), line) for line in lines]
-        scenarios = len({line["scenario"] for line in lines})
-        print(f"{path}: {_count(len(lines), 'run')} of {_count(scenarios, 'scenario')}")
+        again: dict[Path, int] = defaultdict(int)
+        kept = []
+        for line in lines:
+            label = run_label(line, fallback)
+            key = (label, line["scenario"], json.dumps(line["seed"]))
+            if key in first:  # the same run read before (overlapping --results): counted once
+                again[first[key]] += 1
+                continue
+            first[key] = path
+            kept.append((label, line))
+        runs += kept
+        scenarios = len({line["scenario"] for _, line in kept})
+        print(f"{path}: {_count(len(kept), 'run')} of {_count(scenarios, 'scenario')}")
+        for where, n in again.items():
+            print(
+                f"{path}: {_count(n, 'run')} (combination, scenario and seed) already read from {where}, "
+                "counted once (the first read kept)",
+                file=sys.stderr,
+            )
     return runs
 
 
@@ -349,7 +408,7 @@ def cells(runs: Sequence[tuple[str, dict[str, Any]]], order: Sequence[str] | Non
     suites: dict[str, None] = {}
     labels: dict[str, None] = dict.fromkeys(order) if order is not None else {}
     for label, line in runs:
-        suite = suite_of(line["scenario"])
+        suite = run_suite(line)
         suites.setdefault(suite)
         if order is None:
             labels.setdefault(label)
@@ -401,15 +460,43 @@ def leaderboard_csv(board: Sequence[Cell]) -> str:
     return buf.getvalue()
 
 
-def write_board(out: Path, board: Sequence[Cell]) -> str:
-    """Write ``out/leaderboard.md`` and ``out/leaderboard.csv``; the markdown."""
+def write_board(out: Path, board: Sequence[Cell], runs: Sequence[tuple[str, dict[str, Any]]] = ()) -> str:
+    """Write ``out/leaderboard.md`` and ``out/leaderboard.csv`` and, from the ``runs`` tabulated, the figure
+    ``out/leaderboard.png`` (none without a steady RMSE to draw); the markdown."""
     from quadtrack.metrics import write_atomic
 
     text = leaderboard_markdown(board)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "leaderboard.md", text)
     write_atomic(out / "leaderboard.csv", leaderboard_csv(board))
+    figure = write_figure(out / FIGURE, board, runs)
+    if figure is not None:
+        text += f"\n![Steady RMSE per suite and combination]({FIGURE})\n"
+        write_atomic(out / "leaderboard.md", text)
     return text
+
+
+def rmse_by_cell(runs: Sequence[tuple[str, dict[str, Any]]]) -> dict[tuple[str, str], list[float]]:
+    """Each (suite, combination)'s steady RMSEs (cm) over its runs that have one."""
+    by: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for label, line in runs:
+        by[(run_suite(line), label)] += _finite([lookup(line, RMSE_KEY)], 100.0)
+    return dict(by)
+
+
+def write_figure(path: Path, board: Sequence[Cell], runs: Sequence[tuple[str, dict[str, Any]]]) -> Path | None:
+    """The leaderboard's figure (``figures.leaderboard_figure``) of the board's suites and combinations, in its
+    order; ``None`` (and no file: an older one removed) when no run has a steady RMSE."""
+    values = rmse_by_cell(runs)
+    if not any(values.values()):
+        path.unlink(missing_ok=True)
+        return None
+    from quadtrack.figures import leaderboard_figure
+
+    suites = list(dict.fromkeys(c.suite for c in board))
+    labels = list(dict.fromkeys(c.combination for c in board))
+    leaderboard_figure(path, suites, labels, values)
+    return path
 
 
 # -- export --------------------------------------------------------------------------------------------------
@@ -431,7 +518,7 @@ def export_table(runs: Sequence[tuple[str, dict[str, Any]]]) -> tuple[list[str],
     """The columns and rows of an export: ``combination`` and ``suite``, then every run's flattened metrics (a
     column missing from a run is null in its row; a null section, e.g. ``landing`` of a tracking run, gives way
     to the columns other runs have inside it)."""
-    rows = [{"combination": label, "suite": suite_of(line["scenario"]), **flatten(line)} for label, line in runs]
+    rows = [{"combination": label, "suite": run_suite(line), **flatten(line)} for label, line in runs]
     columns = list(dict.fromkeys(key for row in rows for key in row))
     inner = {c.rsplit(".", 1)[0] for c in columns if "." in c}
     prefixes = {p for c in inner for p in _prefixes(c)}
@@ -502,7 +589,7 @@ def run_compare(args: argparse.Namespace) -> int:
         write_figures,
     )
     from quadtrack.metrics import write_atomic
-    from quadtrack.runner import JobResult, StopFlag, close_results, open_results, run_all, write_line
+    from quadtrack.runner import StopFlag, close_results, open_results, run_all, write_line
 
     source: Path = args.compare
     if args.variants:
@@ -546,6 +633,7 @@ def run_compare(args: argparse.Namespace) -> int:
         executor.close()
         raise
     collected: list[dict[str, Collected]] = [defaultdict(Collected) for _ in combos]
+    busy = [0.0 for _ in combos]  # each combination's own run time (its runs' seconds)
     order = list(dict.fromkeys(j.label for j in jobs))
     fds = [open_results(out / c.label / "results.jsonl", resume=False) for c in combos]
     stop = StopFlag()
@@ -553,8 +641,9 @@ def run_compare(args: argparse.Namespace) -> int:
 
     def record(result: JobResult) -> str:
         i = owner[result.job]
-        write_line(fds[i], result.metrics)
+        write_line(fds[i], with_suite(result))
         collected[i][result.metrics["scenario"]].add(result)
+        busy[i] += result.seconds
         return f"{combos[i].label}: {result.metrics['scenario']} seed {result.metrics['seed']}: {result.status}"
 
     try:
@@ -566,16 +655,17 @@ def run_compare(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     interrupted = stop.signum is not None
     runs: list[tuple[str, dict[str, Any]]] = []
-    for combo, theirs in zip(combos, collected, strict=True):
+    for combo, theirs, own in zip(combos, collected, busy, strict=True):
         where = out / combo.label
-        write_atomic(where / "summary.md", summary_markdown(order, theirs, wall, executor.workers, interrupted))
-        figures = write_figures(order, theirs, where, min(executor.workers, os.cpu_count() or 1))
+        text = summary_markdown(order, theirs, wall, executor.workers, interrupted, own=own, combination=combo.label)
+        write_atomic(where / "summary.md", text)
+        figures = write_figures(order, theirs, where, min(executor.workers, os.cpu_count() or 1), combo.label)
         count = sum(len(c.metrics) for c in theirs.values())
         print(f"{combo.label}: {_count(count, 'run')}, {where / 'summary.md'}, {_count(len(figures), 'figure')}")
         runs += [(combo.label, m) for scenario in order if scenario in theirs for m in theirs[scenario].metrics]
-    text = write_board(out, cells(runs, [c.label for c in combos]))
+    text = write_board(out, cells(runs, [c.label for c in combos]), runs)
     print(text)
-    print(f"leaderboard: {out / 'leaderboard.md'}, {out / 'leaderboard.csv'} ({len(runs)} runs in {wall:.1f} s)")
+    print(f"leaderboard: {_written(out)} ({len(runs)} runs in {wall:.1f} s)")
     if args.export is not None:
         export_runs(args.export, runs)
     if interrupted:
@@ -590,6 +680,12 @@ def run_compare(args: argparse.Namespace) -> int:
         groups = {c.label: dict(theirs) for c, theirs in zip(combos, collected, strict=True)}
         code = max(code, gate(baseline, groups, args.check, args.require_all, compare=True))
     return code
+
+
+def _written(out: Path) -> str:
+    """The leaderboard's files in ``out``, for the closing line."""
+    names = ["leaderboard.md", "leaderboard.csv"] + ([FIGURE] if (out / FIGURE).is_file() else [])
+    return ", ".join(str(out / name) for name in names)
 
 
 def safe_stem(path: Path) -> str:
@@ -623,9 +719,9 @@ def tabulate_results(
     if out is None and len(args.results) == 1 and args.results[0].is_dir():
         out = args.results[0]
     if out is not None:
-        text = write_board(out, board)
+        text = write_board(out, board, mine)
         print(text)
-        print(f"leaderboard: {out / 'leaderboard.md'}, {out / 'leaderboard.csv'}")
+        print(f"leaderboard: {_written(out)}")
     else:
         print(leaderboard_markdown(board))
     return mine

@@ -13,13 +13,13 @@ import contextlib
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal, Protocol
 
 import numpy as np
 
-from quadtrack.contracts import PHASES, Autopilot, Command, FloatArray, Observation, StepLog
+from quadtrack.contracts import PHASES, Autopilot, Command, FloatArray, Observation, StepLog, TraceColumn
 from quadtrack.control.allocation import Allocator
 from quadtrack.limits import Limits
 from quadtrack.plugins import PluginFault
@@ -72,6 +72,7 @@ class LoopConfig:
 PHASE_CODES = {name: i for i, name in enumerate(PHASES)}
 TRACKING = PHASE_CODES["track"]  # the phase code of a flight that has not begun to land
 BLOCK_ROWS = 1024  # rows per recorded block: the trace's heavy rows live this long; one Rerun chunk each
+WRITE_EVERY_S = 1.0  # wall time: rows go to the recorder at least this often (a killed run loses at most this)
 CLIP_TOLERANCE_N = 1e-6  # a rotor thrust this far outside its range counts as clipped (a QP meets its bounds to ~1e-9)
 
 
@@ -87,6 +88,7 @@ class Step:
     wrench: FloatArray  # the commanded wrench [Fz, tau]
     applied: FloatArray  # the rotor thrusts applied (clipped)
     gripper: bool = False  # the gripper commanded on
+    components: Mapping[str, object] = field(default_factory=dict)  # the world components' columns, by full name
 
 
 MODES = "modes"  # a column dimension: one per estimator mode
@@ -224,6 +226,13 @@ COLUMNS: tuple[Column, ...] = (
 COLUMN = {c.name: c for c in COLUMNS}
 
 
+def component_column(name: str, declared: TraceColumn) -> Column:
+    """A world component's declared column as the trace keeps it, under its full name (``sensors.gps.fix_m``)."""
+    return Column(
+        name, declared.shape, declared.unit, declared.meaning, lambda s: s.components.get(name), declared.dtype
+    )
+
+
 @dataclass(eq=False)
 class Trace:
     """Everything logged at the K control steps (rows beyond ``steps`` are unused), world frame, SI units: one
@@ -247,17 +256,20 @@ class Trace:
     meas_z: list[FloatArray] = field(default_factory=list)
     meas_outcome: list[str | None] = field(default_factory=list)  # a FrameOutcome, or "reaccepted"
     meas_outlier: list[bool] = field(default_factory=list)  # the truth: the camera injected a gross error
+    extra: tuple[Column, ...] = ()  # the world components' columns (``component_column``), after ``COLUMNS``
 
     def __post_init__(self) -> None:
         k, p = self.capacity, self.horizon
         if not self.horizon_steps:
             self.horizon_steps = p
         self._columns: dict[str, np.ndarray] = {}
-        for c in COLUMNS:
+        self.columns = COLUMNS + self.extra
+        self.names = frozenset(c.name for c in self.columns)
+        for c in self.columns:
             shape = tuple(len(self.mode_names) if d == MODES else int(d) for d in c.shape)
             fill = np.nan if c.dtype is float else 0
             self._columns[c.name] = np.full((k, *shape), fill, dtype=c.dtype)
-        self._fills = [(c.source, self._columns[c.name], c.name) for c in COLUMNS]
+        self._fills = [(c.source, self._columns[c.name], c.name) for c in self.columns]
         rows = min(BLOCK_ROWS, max(k, 1))
         self.pred_car_block = np.full((rows, p, 3), np.nan)
         self.plan_block = np.full((rows, p, 3), np.nan)
@@ -334,6 +346,7 @@ class Outcome:
     clipped: int = 0  # steps whose command asked a rotor for a thrust outside its range (clipped to it)
     # wall time (s) from each step's observation to its command: the autopilot's estimation, prediction, control
     step_s: FloatArray = field(default_factory=lambda: np.zeros(0))
+    components: Mapping[str, object] = field(default_factory=dict)  # the world components' summaries, by name
 
 
 class Recorder(Protocol):
@@ -396,6 +409,8 @@ class Stepper:
         self.recorder = recorder or NullRecorder()
         self.dt = dt = config.rates.control_dt
         times = np.asarray(horizon_times, dtype=float)
+        columns = getattr(plant, "component_columns", None)  # the world components' own columns, if any
+        declared: list[tuple[str, TraceColumn]] = columns() if columns is not None else []
         self.trace = Trace(
             horizon=times.size,
             capacity=config.steps,
@@ -403,7 +418,9 @@ class Stepper:
             mode_names=tuple(mode_names),
             landing=config.landing,
             horizon_steps=max(1, round(float(times[-1]) / dt)) if times.size else 1,
+            extra=tuple(component_column(name, c) for name, c in declared),
         )
+        self._component_rows: Mapping[str, object] = {}
         self.status: Status = "ok"
         self.reason: str | None = None
         self.clipped = 0
@@ -416,7 +433,7 @@ class Stepper:
         self._obs: Observation | None = None
         self._written = 0
         self.recorder.begin(self.trace, plant.scene, config.duration_s)
-        self._wall0 = time.perf_counter()
+        self._wall0 = self._written_at = time.perf_counter()
         self.lap = StageClock()
         self._observed_at = self._wall0
         self.step_s: list[float] = []  # wall time from each observation to its command
@@ -440,6 +457,8 @@ class Stepper:
             self.stop("diverged" if why.kind == "lost" else "behind", f"{why.reason} at t = {t:.2f} s")
             return None
         self._obs = obs = plant.observe()
+        if self.trace.extra:  # the components' values at this step (their sensors sampled now)
+            self._component_rows = plant.component_rows()
         if plant.camera_sampled and self.recorder.wants_images:
             self.recorder.image(t)  # each picture when it is taken, whether or not it delivers a frame
         clock("camera")
@@ -467,14 +486,22 @@ class Stepper:
         wrench = allocator.command_wrench(command)
         clock("actuation")
         trace = self.trace
-        trace.append(Step(t, truth, target, obs, log, wrench, applied, command.gripper), plant.last_frame_outlier)
-        if trace.steps - self._written == BLOCK_ROWS:
+        rows = self._component_rows
+        trace.append(Step(t, truth, target, obs, log, wrench, applied, command.gripper, rows), plant.last_frame_outlier)
+        # a block's end (its paths are overwritten next), or WRITE_EVERY_S since the last write (a slow run)
+        now = time.perf_counter()
+        if trace.steps % BLOCK_ROWS == 0 or now - self._written_at >= WRITE_EVERY_S:
             self.recorder.write(trace, self._written, trace.steps)
-            self._written = trace.steps
+            self._written, self._written_at = trace.steps, now
         clock("recording")
         plant.advance()
         clock("physics")
         return True
+
+    def _summaries(self, trace: Trace) -> Mapping[str, object]:
+        """The world components' sections of the metrics (a plant that has none: none)."""
+        summaries = getattr(self.plant, "component_summaries", None)
+        return summaries(trace) if summaries is not None else {}
 
     def stop(self, status: Status, reason: str) -> None:
         """End the run now with this status and reason (the step observed last is not applied)."""
@@ -507,6 +534,7 @@ class Stepper:
             solves=int(np.count_nonzero(trace.view("optimized") & (trace.view("phase") != PHASE_CODES["landed"]))),
             clipped=self.clipped,
             step_s=np.array(self.step_s),
+            components=self._summaries(trace),
         )
         t_rec = time.perf_counter()
         with finishing():
@@ -521,7 +549,10 @@ def run(
     plant: Plant, autopilot: Autopilot, config: LoopConfig, recorder: Recorder | None = None
 ) -> tuple[Trace, Outcome]:
     """Run the closed loop to the scenario's end, a divergence, or Ctrl-C; always records the trace."""
-    loop = Stepper(plant, config, autopilot.horizon_times, tuple(autopilot.mode_names), recorder)
+    with held() as signals:  # a Ctrl-C while the recording starts: the run ends at once, its outputs written
+        loop = Stepper(plant, config, autopilot.horizon_times, tuple(autopilot.mode_names), recorder)
+    if signals:
+        loop.interrupt()
     clock = loop.lap
     try:
         while (obs := loop.observe()) is not None:
@@ -530,7 +561,7 @@ def run(
             except PluginFault as exc:  # a guarded part failed (quadtrack.plugins): it names itself
                 loop.stop("error", f"at t = {loop.t:.2f} s, {exc}")
                 break
-            except Exception as exc:  # a part of the autopilot failed: the run ends, nothing is sent
+            except (Exception, SystemExit) as exc:  # a part of the autopilot failed: the run ends, nothing is sent
                 loop.stop("error", f"the autopilot raised at t = {loop.t:.2f} s: {type(exc).__name__}: {exc}")
                 break
             loop.apply(command, log)
@@ -549,17 +580,38 @@ def _terminate(signum: int, frame: object) -> None:
 
 @contextlib.contextmanager
 def stoppable() -> Iterator[None]:
-    """SIGTERM stops the work inside like Ctrl-C does (as ``Terminated``, a ``KeyboardInterrupt``), also in a
-    process started with SIGINT ignored (a shell's background job). Only the main thread handles signals;
-    elsewhere this does nothing."""
+    """SIGTERM stops the work inside like Ctrl-C does (as ``Terminated``, a ``KeyboardInterrupt``), and SIGINT
+    does also in a process started with SIGINT ignored (a shell's background job). Only the main thread handles
+    signals; elsewhere this does nothing."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     previous = signal.signal(signal.SIGTERM, _terminate)
+    # a background job inherits SIGINT ignored, and Python then installs no handler: Ctrl-C's, explicitly
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
+
+
+@contextlib.contextmanager
+def held() -> Iterator[list[int]]:
+    """Note SIGINT and SIGTERM instead of acting on them (the list: those that came) while a run starts, where an
+    interrupt would leave no run to end with its outputs. Only signals handled in Python (``stoppable``), only in
+    the main thread: a signal ignored, or left to the system (a bench's worker), stays so."""
+    came: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield came
+        return
+    handled = [s for s in (signal.SIGINT, signal.SIGTERM) if callable(signal.getsignal(s))]
+    previous = {s: signal.signal(s, lambda signum, _: came.append(signum)) for s in handled}
+    try:
+        yield came
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 @contextlib.contextmanager

@@ -36,7 +36,6 @@ STEADY_FROM = 0.5  # "steady" is the run from this fraction of its steps on (the
 # is as in 1
 SCHEMA_VERSION = 2
 
-LOST_AFTER_S = 1.0  # no frame taken for longer than this after one: the car is lost (tracking.losses)
 RunStatus = Literal["ok", "not_tracking", "diverged", "interrupted", "error"]
 WorldKind = Literal["ideal", "realistic", "custom"]
 
@@ -59,8 +58,8 @@ class Tracking(_Part):
     settle_time_s: float | None = _f("s", f"first time after which |e| stays below {SETTLE_M:g} m (null: never)")
     losses: int | None = _f(
         "",
-        f"times the car was lost: no camera frame taken for more than {LOST_AFTER_S:g} s after one (from the first "
-        "frame on, over the tracking part; null: no run)",
+        "times the car was lost: no camera frame taken for more than `quad.lost_after_s` (the autopilot's own "
+        "rule) after one (from the first frame on, over the tracking part; null: no run)",
         default=None,
     )
     reacquire_s: float | None = _f(
@@ -71,6 +70,13 @@ class Tracking(_Part):
     lost_at_end: bool | None = _f(
         "", "the car was lost when the tracking part ended (a loss not reacquired; null: no run)", default=None
     )
+    acquire_s: float | None = _f(
+        "s",
+        "the first frame's capture time, from the run's start: the wait for the car before tracking began, which "
+        "losses do not count (null: no frame, or no run)",
+        default=None,
+    )
+    acquired: bool | None = _f("", "a frame of the car came at all (null: no run)", default=None)
 
 
 class Estimation(_Part):
@@ -82,6 +88,13 @@ class Estimation(_Part):
         "mean NEES of the estimate's position (error' P^-1 error, 3 dof) over the steady part (a landing run's: "
         "from the middle of its tracking part on), at the steps where it tracks a car it can see (a camera frame "
         "in the last 1 s, the quad's feet more than 0.25 m above the car's pad); consistent: 3",
+    )
+    pos_nees_steady_own: float | None = _f(
+        "",
+        "the same NEES against the car's position in the quad's own drifting frame (the truth plus the state "
+        "estimate's slowly varying error, `sensors.state.drift_m`), what the estimator can know of; null without "
+        "`quad.sensing`",
+        default=None,
     )
 
 
@@ -106,6 +119,14 @@ class PartRecord(_Part):
     target: str = _f("", "the object it resolved to, module:attribute")
     package: str | None = _f("", "the installed distribution that provides it (null: none)")
     version: str | None = _f("", "that distribution's version")
+    sha256: str | None = _f(
+        "",
+        "an import path's module file: the first 16 hex digits of its sha256 (null: a registered plugin)",
+        default=None,
+    )
+    params: dict[str, Any] | None = _f(
+        "", "its params as the scenario gives them (null: a part handed to the factory in code)", default=None
+    )
 
 
 class Provenance(_Part):
@@ -118,7 +139,8 @@ class Algorithm(_Part):
     parts: dict[str, PartRecord] = _f(
         "",
         "each part the run built, by role (estimator, predictor, controller, autopilot): its kind, target "
-        "(module:attribute), package and version (null: not from an installed distribution)",
+        "(module:attribute), package and version (null: not from an installed distribution), an import path's "
+        "file hash (sha256) and the params the scenario gives it",
     )
     quadtrack: Provenance
 
@@ -238,6 +260,11 @@ class Metrics(_Part):
         default=None, description="a landing run's outcome (null for tracking runs, whose metrics cover the run)"
     )
     grasp: Grasp | None = Field(default=None, description="a grasp run's outcome (null for other missions)")
+    components: dict[str, Any] | None = Field(
+        default=None,
+        description="the world components' own sections (a car model's or a sensor's `summary`), by `car` and "
+        "`sensors.NAME` (null: none gives one)",
+    )
 
     @classmethod
     def failed(cls, scenario: str, seed: int, reason: str, wall_time_s: float, world: WorldKind = "ideal") -> Metrics:
@@ -366,18 +393,29 @@ def in_view_fraction(trace: Trace, k: int) -> float | None:
     return _num(float(np.mean(seen))) if seen.size else None
 
 
-def losses(trace: Trace, k: int) -> dict[str, Any]:
+def _lost_after(lost_after_s: float | None) -> float:
+    """The time without a frame after which the car is lost: the scenario's ``quad.lost_after_s``, by default the
+    autopilot's."""
+    if lost_after_s is not None:
+        return lost_after_s
+    from quadtrack.control.autopilot import AutopilotConfig
+
+    return AutopilotConfig.lost_after_s
+
+
+def losses(trace: Trace, k: int, lost_after_s: float) -> dict[str, Any]:
     """``tracking.losses``, ``reacquire_s`` and ``lost_at_end`` over the first ``k`` steps: each gap of more than
-    ``LOST_AFTER_S`` between the capture times of successive frames is a loss, ended by the frame after it (its
-    length the time to reacquire); so is a last frame more than that before the tracking part's end."""
+    ``lost_after_s`` (the scenario's ``quad.lost_after_s``) between the capture times of successive frames is a
+    loss, ended by the frame after it (its length the time to reacquire); so is a last frame more than that before
+    the tracking part's end."""
     if not trace.meas_t or not k:
         return {"losses": 0, "reacquire_s": None, "lost_at_end": False}
     end = float(trace.view("t")[k - 1])
     taken = np.unique(np.asarray(trace.meas_t, dtype=float))
     taken = taken[taken <= end + 1e-9]
     gaps = np.diff(taken)
-    ended = gaps[gaps > LOST_AFTER_S + 1e-9]
-    at_end = end - float(taken[-1]) > LOST_AFTER_S + 1e-9
+    ended = gaps[gaps > lost_after_s + 1e-9]
+    at_end = end - float(taken[-1]) > lost_after_s + 1e-9
     return {
         "losses": int(ended.size + at_end),
         "reacquire_s": _num(float(ended.max())) if ended.size else None,
@@ -385,13 +423,26 @@ def losses(trace: Trace, k: int) -> dict[str, Any]:
     }
 
 
-def position_nees(trace: Trace) -> np.ndarray:
+def acquisition(trace: Trace) -> dict[str, Any]:
+    """``tracking.acquire_s`` (the first frame's capture time, ``None`` without one) and ``acquired``."""
+    if not trace.meas_t:
+        return {"acquire_s": None, "acquired": False}
+    return {"acquire_s": float(min(trace.meas_t)), "acquired": True}
+
+
+DRIFT = "sensors.state.drift_m"  # the quad's own position error, the truth (a state sensor with drift)
+
+
+def position_nees(trace: Trace, own_frame: bool = False) -> np.ndarray:
     """(K,) NEES of the estimate's position at every step where it tracks a car it can see (``sees_car``; NaN
-    elsewhere)."""
+    elsewhere); ``own_frame``: against the car in the quad's own drifting frame (the truth moved by the state
+    estimate's drift, ``DRIFT``)."""
     nees = np.full(trace.steps, np.nan)
     valid = sees_car(trace)
     if valid.any():
         err = trace.view("est_pos")[valid] - trace.view("car_pos")[valid]
+        if own_frame:
+            err = err - trace.view(DRIFT)[valid]
         nees[valid] = np.einsum(
             "ki,ki->k", err, np.linalg.solve(trace.view("est_cov")[valid], err[:, :, None])[:, :, 0]
         )
@@ -406,8 +457,9 @@ def compute(
     world: WorldKind = "ideal",
     max_steady_error_m: float | None = None,
     overrides: Sequence[str] = (),
-    mission: Literal["track", "land", "grasp"] = "track",
+    mission: str = "track",
     algorithm: dict[str, Any] | None = None,
+    lost_after_s: float | None = None,
 ) -> Metrics:
     """The metrics of a finished run. A run that ended ``ok`` but never tracked (steady RMSE above
     ``max_steady_error_m``, or never within ``SETTLE_M`` of its target) gets the status ``not_tracking``. A
@@ -429,6 +481,8 @@ def compute(
     solve_ms = trace.view("solve_ms")[trace.view("optimized")]  # the steps the controller solved a problem on
     nees = position_nees(trace)[half:]
     nees = nees[np.isfinite(nees)]
+    own = position_nees(trace, own_frame=True)[half:] if DRIFT in trace.names else np.zeros(0)
+    own = own[np.isfinite(own)]
     outcomes = trace.meas_outcome
     outliers = [o for o, bad in zip(outcomes, trace.meas_outlier, strict=True) if bad]
     status: RunStatus = "not_tracking" if outcome.status == "behind" else outcome.status
@@ -457,13 +511,15 @@ def compute(
             pos_err_final_m=_num(float(norm[-1])) if k else None,
             pos_bias_steady_m=_num(float(np.linalg.norm(err[half:].mean(axis=0)))) if k > half else None,
             settle_time_s=settle_time(trace.view("t")[:k], norm),
-            **losses(trace, k),
+            **losses(trace, k, _lost_after(lost_after_s)),
+            **acquisition(trace),
         ),
         estimation=Estimation(
             pos_rmse_m=_num(_rms(np.linalg.norm(est_err, axis=1))),
             yaw_rmse_rad=_num(_rms(yaw_err)),
             speed_rmse_mps=_num(_rms(speed_err)),
             pos_nees_steady=_num(float(np.mean(nees))) if nees.size else None,
+            pos_nees_steady_own=_num(float(np.mean(own))) if own.size else None,
         ),
         prediction=Prediction(pos_rmse_horizon_m=_num(_rms(np.linalg.norm(pred_err, axis=1)))),
         solver=Solver(
@@ -492,7 +548,20 @@ def compute(
         algorithm=Algorithm.model_validate(algorithm) if algorithm is not None else None,
         landing=landing_outcome(trace) if mission == "land" else None,
         grasp=grasp_outcome(trace) if mission == "grasp" else None,
+        components=dict(outcome.components) or None,
     )
+
+
+def with_params(algorithm: dict[str, Any], scenario: Scenario) -> dict[str, Any]:
+    """The algorithm record with each part's ``params`` as the scenario gives them, for a part the scenario's kind
+    built (not one handed to the factory in code, which names another kind)."""
+    parts = dict(algorithm.get("parts", {}))
+    sections = scenario.parts()
+    for role, record in parts.items():
+        section = sections.get(role)
+        if section is not None and record.get("kind") == section.kind:
+            parts[role] = {**record, "params": dict(section.params)}
+    return {**algorithm, "parts": parts}
 
 
 def scenario_metrics(
@@ -504,7 +573,10 @@ def scenario_metrics(
     overrides: Sequence[str] = (),
     algorithm: dict[str, Any] | None = None,
 ) -> Metrics:
-    """``compute`` with what the scenario says of its run: its world, its tracking limit and its mission."""
+    """``compute`` with what the scenario says of its run: its world, its tracking limit, its mission and each part's
+    params."""
+    if algorithm is not None:
+        algorithm = with_params(algorithm, scenario)
     return compute(
         trace,
         outcome,
@@ -515,6 +587,7 @@ def scenario_metrics(
         overrides,
         scenario.quad.mission.kind,
         algorithm,
+        scenario.quad.lost_after_s,
     )
 
 

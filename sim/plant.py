@@ -15,14 +15,23 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from quadtrack.aero import Air
 from quadtrack.camera import Camera, CameraStats
-from quadtrack.car import UnicycleCar
-from quadtrack.contracts import CameraFrame, FloatArray, Observation, QuadTruth, Sensor, StateMeasurement
+from quadtrack.contracts import (
+    CameraFrame,
+    CarModel,
+    FloatArray,
+    Observation,
+    QuadTruth,
+    Sensor,
+    StateMeasurement,
+    TraceColumn,
+)
 from quadtrack.rates import Rates
 from quadtrack.world import SceneDescription, World, camera_fov_deg, car_marker, describe
 
@@ -106,11 +115,12 @@ class Plant:
     def __init__(
         self,
         world: World,
-        car: UnicycleCar,
+        car: CarModel,
         camera: Camera,
         state_sensor: Sensor[StateMeasurement],
         rates: Rates,
         air: Air | None = None,
+        sensors: Mapping[str, Sensor[object]] | None = None,
     ) -> None:
         self.world = world
         self.car = car
@@ -118,7 +128,8 @@ class Plant:
         self.state_sensor = state_sensor
         self.rates = rates
         self.air = air
-        self._sensors: tuple[Sensor[object], ...] = (state_sensor, camera)
+        self.sensors: dict[str, Sensor[object]] = dict(sensors or {})  # the scenario's other sensors, by name
+        self._sensors: tuple[Sensor[object], ...] = (state_sensor, camera, *self.sensors.values())
         self.scene: SceneDescription = describe(world.model)
         self.last_frame_outlier = False  # the truth about the frame delivered last step (a gross error injected)
         self.camera_sampled = False  # the camera took a picture at the last observe (delivered or not)
@@ -134,9 +145,46 @@ class Plant:
         self._picture = Picture(fov, *car_marker(world.model), cone)
         self._place_car()
         if world.has_payload:  # on the pad's centre, the car's body moving with the truth from the start
-            yaw_rate = car.program.inputs_at(0.0)[0]
+            yaw_rate = car.yaw_rate
             world.set_car_velocity(car.velocity, yaw_rate)
             world.place_payload(car.velocity, yaw_rate)
+
+    def components(self) -> dict[str, object]:
+        """The world's components by the name their trace columns and metrics go under: ``car``, ``sensors.NAME``."""
+        return {
+            "car": self.car,
+            "sensors.state": self.state_sensor,
+            "sensors.camera": self.camera,
+            **{f"sensors.{name}": sensor for name, sensor in self.sensors.items()},
+        }
+
+    def component_columns(self) -> list[tuple[str, TraceColumn]]:
+        """The trace columns the components declare (their optional ``columns``), each with its full name."""
+        return [
+            (f"{prefix}.{c.name}", c)
+            for prefix, part in self.components().items()
+            for c in getattr(part, "columns", ())
+        ]
+
+    def component_rows(self) -> dict[str, object]:
+        """This step's values of the components' columns, by full name (a component's ``row()``)."""
+        rows: dict[str, object] = {}
+        for prefix, part in self.components().items():
+            if getattr(part, "columns", ()):
+                rows.update({f"{prefix}.{name}": value for name, value in part.row().items()})  # type: ignore[attr-defined]
+        return rows
+
+    def component_summaries(self, trace: object) -> dict[str, object]:
+        """The components' sections of the metrics (their optional ``summary``, given their columns' filled rows by
+        name), by the name they go under."""
+        out: dict[str, object] = {}
+        view = trace.view  # type: ignore[attr-defined]
+        for prefix, part in self.components().items():
+            summary = getattr(part, "summary", None)
+            if callable(summary):
+                own = {c.name: view(f"{prefix}.{c.name}") for c in getattr(part, "columns", ())}
+                out[prefix] = summary(own)
+        return out
 
     @property
     def time(self) -> float:
@@ -216,7 +264,12 @@ class Plant:
         frame = None if m is None else CameraFrame(m.t_capture, m.z, self.camera.config.frame, m.covariance)
         touching = bool(np.any(self.world.gear_touch() > GEAR_SWITCH_N))
         holding = self.world.has_gripper and self.world.gripper_touch() > GRIPPER_SWITCH_N
-        return Observation(t, self._state, frame, touching, holding)
+        messages = {}
+        for name, sensor in self.sensors.items():
+            message = sensor.read(t)
+            if message is not None:
+                messages[name] = message
+        return Observation(t, self._state, frame, touching, holding, messages)
 
     def actuate(self, thrusts_n: FloatArray, gripper: bool = False) -> FloatArray:
         """Command the rotors (N) and the gripper (on or off; a quad without one has nothing to switch); returns

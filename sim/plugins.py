@@ -7,26 +7,31 @@ called as ``plugin(context, params)`` with the ``quadtrack.contracts.PartContext
 instance of its ``Params`` pydantic model if it declares one (validated when the scenario loads, each problem
 reported with its key), else the ``params`` mapping as written.
 
-A plugin is untrusted at run time (``guard``): its exceptions and its non-finite or misshapen outputs end the
-run with status ``error``, the plugin and the step named; one that fails to import or to build does too, at
-the run's first step (a bench goes on with its next run). Only a name that resolves to nothing is a load error.
+Every plugin a scenario names is imported when the scenario loads (``params_problems``): a name that resolves to
+nothing (no such registered name, module or attribute: a did-you-mean names the closest) and a plugin whose
+import fails (its module raises) are load errors, one line each. A plugin is untrusted at run time (``guard``):
+its exceptions and its non-finite or misshapen outputs end the run with status ``error``, the plugin and the step
+named; one that fails to build does too, at the run's first step (a bench goes on with its next run).
 """
 
 from __future__ import annotations
 
 import difflib
 import functools
+import hashlib
 import importlib
 import importlib.metadata as metadata
 import math
+import pkgutil
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, NoReturn
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from quadtrack.contracts import (
+    PHASES,
     Autopilot,
     CarEstimator,
     Command,
@@ -36,8 +41,11 @@ from quadtrack.contracts import (
     FlightState,
     FloatArray,
     Lap,
+    Mission,
+    MissionInput,
+    MissionPlan,
     Observation,
-    PartContext,
+    Phase,
     Prediction,
     Predictor,
     Reference,
@@ -45,14 +53,21 @@ from quadtrack.contracts import (
     no_lap,
 )
 
-Role = Literal["estimator", "predictor", "controller", "autopilot"]
-ROLES: tuple[Role, ...] = ("estimator", "predictor", "controller", "autopilot")
+Role = Literal["estimator", "predictor", "controller", "autopilot", "car", "sensor", "mission"]
+ROLES: tuple[Role, ...] = ("estimator", "predictor", "controller", "autopilot")  # the flight software's parts
+# the simulated world's components and the missions (``quadtrack.contracts``): not part of an algorithm's name
+COMPONENTS: tuple[Role, ...] = ("car", "sensor", "mission")
 GROUPS: dict[Role, str] = {
     "estimator": "quadtrack.estimators",
     "predictor": "quadtrack.predictors",
     "controller": "quadtrack.controllers",
     "autopilot": "quadtrack.autopilots",
+    "car": "quadtrack.cars",
+    "sensor": "quadtrack.sensors",
+    "mission": "quadtrack.missions",
 }
+# where a scenario names one (a flight part: ROLE.kind)
+KIND_KEY: dict[Role, str] = {"car": "car.kind", "sensor": "sensors.NAME.kind", "mission": "quad.mission.kind"}
 BUILTIN_PACKAGE = "quadtrack"
 
 
@@ -64,17 +79,24 @@ class PluginFault(Exception):
     """A plugin failed: it did not import or build, raised, or returned what its Protocol does not allow."""
 
 
+class UnresolvedPath(UnknownPlugin, PluginFault):
+    """An import path whose module or attribute is not there: a load error like an unknown name, and, should the
+    path stop resolving between the load and the build (a worker's environment), a plugin that did not import."""
+
+
 @dataclass(frozen=True)
 class PluginSpec:
     """One plugin as a scenario names it: its role, the ``kind`` written, the object it resolves to
-    (``module:attribute``) and the distribution that provides it with its version (``None`` for an import path
-    outside any installed distribution)."""
+    (``module:attribute``), the distribution that provides it with its version (``None`` for an import path
+    outside any installed distribution) and, for an import path, the sha256 of its module's file (its first 16
+    hex digits; ``None``: a registered plugin, or a module without a file)."""
 
     role: Role
     kind: str
     target: str
     package: str | None
     version: str | None
+    sha256: str | None = None
 
     @property
     def builtin(self) -> bool:
@@ -87,7 +109,13 @@ class PluginSpec:
 
     def record(self) -> dict[str, str | None]:
         """What the metrics say of it (``algorithm.parts``)."""
-        return {"kind": self.kind, "target": self.target, "package": self.package, "version": self.version}
+        return {
+            "kind": self.kind,
+            "target": self.target,
+            "package": self.package,
+            "version": self.version,
+            "sha256": self.sha256,
+        }
 
 
 @functools.cache
@@ -125,14 +153,74 @@ def resolve(role: Role, kind: str) -> PluginSpec:
         return registered[kind]
     module, sep, attr = kind.partition(":")
     if sep and module and attr and all(p.isidentifier() for p in module.split(".") + attr.split(".")):
+        found = _import_path(role, kind, module, attr)
         package, version = distribution_of(module)
-        return PluginSpec(role, kind, kind, package, version)
+        return PluginSpec(role, kind, kind, package, version, file_sha256(found))
     names = ", ".join(registered) or "none"
     close = difflib.get_close_matches(kind, list(registered), n=1, cutoff=0.6)
     hint = f"did you mean {close[0]}? " if close else ""
     raise UnknownPlugin(
         f"no {role} named {kind!r} is installed ({hint}installed: {names}; or give an import path module:Class)"
     )
+
+
+def _import_path(role: Role, kind: str, module: str, attr: str) -> Any:
+    """The module of an import path, imported, with ``attr`` in it. Raises ``UnknownPlugin`` if the module or the
+    attribute is not there (``UnresolvedPath``, with the closest name), ``PluginFault`` if the module raises when
+    imported."""
+    try:
+        found: Any = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name is not None and (module == exc.name or module.startswith(exc.name + ".")):
+            missing = exc.name
+            close = difflib.get_close_matches(missing, _modules_beside(missing), n=1, cutoff=0.6)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise UnresolvedPath(
+                f"{kind!r}: no module named {missing!r} on the Python path{hint}; the current directory and "
+                "PYTHONPATH are searched"
+            ) from None
+        raise PluginFault(f"the {role} plugin {kind!r} failed to import: {_first_line(exc)}") from exc
+    except (Exception, SystemExit) as exc:  # its module raised: the plugin's fault, named, at load all the same
+        raise PluginFault(f"the {role} plugin {kind!r} failed to import: {_first_line(exc)}") from exc
+    obj = found
+    for i, part in enumerate(attr.split(".")):
+        if not hasattr(obj, part):
+            where = ".".join([module, *attr.split(".")[:i]])
+            names = sorted(n for n, v in vars(obj).items() if not n.startswith("_") and isinstance(v, type))
+            close = difflib.get_close_matches(part, names, n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]}? " if close else ""
+            listed = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "") if names else "none"
+            raise UnresolvedPath(f"{kind!r}: {where} has no {part!r} ({hint}its classes: {listed})")
+        obj = getattr(obj, part)
+    return found
+
+
+def _modules_beside(name: str) -> list[str]:
+    """The names of the modules beside ``name``: the top-level ones on the path, or its package's."""
+    parent, _, _ = name.rpartition(".")
+    try:
+        path = importlib.import_module(parent).__path__ if parent else None
+    except (Exception, SystemExit):
+        return []
+    prefix = f"{parent}." if parent else ""
+    return [prefix + m.name for m in pkgutil.iter_modules(path)]
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def file_sha256(module: Any) -> str | None:
+    """The sha256 of a module's source file, its first 16 hex digits (``None``: no file)."""
+    path = getattr(module, "__file__", None)
+    if not path:
+        return None
+    try:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()[:16]
+    except OSError:
+        return None
 
 
 def load(spec: PluginSpec) -> Any:
@@ -142,7 +230,7 @@ def load(spec: PluginSpec) -> Any:
         obj: Any = importlib.import_module(module)
         for part in attr.split("."):
             obj = getattr(obj, part)
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:  # sys.exit in a plugin's module is its failure, not quadtrack's exit
         raise PluginFault(f"{spec.describe()} failed to import: {type(exc).__name__}: {exc}") from exc
     if not callable(obj):
         raise PluginFault(f"{spec.describe()} is not callable: {spec.target} is a {type(obj).__name__}")
@@ -155,28 +243,35 @@ def params_model(plugin: Any) -> type[BaseModel] | None:
     return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
-def params_problems(role: Role, kind: str, params: Mapping[str, Any]) -> list[tuple[str, str]]:
+def params_problems(
+    role: Role,
+    kind: str,
+    params: Mapping[str, Any],
+    context: Mapping[str, Any] | None = None,
+    at: str | None = None,
+) -> list[tuple[str, str]]:
     """The problems of a part's ``kind`` and ``params`` as ``(dotted field, message)`` pairs: a kind that
-    resolves to nothing, or parameters the plugin's ``Params`` refuses (with the closest key). A plugin that
-    does not import is not judged here: its runs end with status ``error``."""
+    resolves to nothing (with the closest name), a plugin that fails to import (the first line of its error), or
+    parameters the plugin's ``Params`` refuses (with the closest key). ``context`` goes to the ``Params``
+    model's validators (pydantic's validation context: the scenario file's folder ``base_dir`` and the run's
+    ``duration_s``, for a model that checks a file it names); ``at`` is the scenario's section (default: the
+    role)."""
+    at = at or role
     try:
         spec = resolve(role, kind)
-    except UnknownPlugin as exc:
-        return [(f"{role}.kind", str(exc))]
-    try:
         plugin = load(spec)
-    except PluginFault:
-        return []
+    except (UnknownPlugin, PluginFault) as exc:  # a name that resolves to nothing, or a plugin that cannot import
+        return [(f"{at}.kind", str(exc).splitlines()[0])]
     model = params_model(plugin)
     if model is None:
         return []
     try:
-        model.model_validate(dict(params))
+        model.model_validate(dict(params), context=context)
     except ValidationError as exc:
         problems = []
         for error in exc.errors():
             loc = [str(p) for p in error["loc"]]
-            field = ".".join([role, "params", *loc])
+            field = ".".join([at, "params", *loc])
             if error["type"] == "extra_forbidden":
                 keys = list(model.model_fields)
                 if not keys:
@@ -196,7 +291,7 @@ def params_problems(role: Role, kind: str, params: Mapping[str, Any]) -> list[tu
     return []
 
 
-def make(spec: PluginSpec, context: PartContext, params: Mapping[str, Any]) -> Any:
+def make(spec: PluginSpec, context: Any, params: Mapping[str, Any]) -> Any:
     """The part: the plugin imported and called with the context and its parameters. Raises ``PluginFault``
     if it fails to import or to build."""
     plugin = load(spec)
@@ -206,7 +301,7 @@ def make(spec: PluginSpec, context: PartContext, params: Mapping[str, Any]) -> A
         return plugin(context, given)
     except PluginFault:  # a part it builds failed (quadtrack's autopilot builds the scenario's other parts)
         raise
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:  # sys.exit in a constructor too: the run ends with status error
         raise PluginFault(f"{spec.describe()} failed to build: {type(exc).__name__}: {exc}") from exc
 
 
@@ -228,7 +323,7 @@ def _call(spec: PluginSpec, what: str, fn: Callable[..., Any], *args: Any) -> An
         return fn(*args)
     except PluginFault:
         raise
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:  # sys.exit in a plugin ends its run (status error), not the process
         raise PluginFault(f"{spec.describe()} raised in {what}: {type(exc).__name__}: {exc}") from exc
 
 
@@ -267,6 +362,11 @@ class GuardedEstimator(_Guard):
             if not finite:
                 raise PluginFault(f"{self.spec.describe()} returned a non-finite estimate: {e.position}, yaw {e.yaw}")
         return out
+
+    def refuse(self, problem: str) -> NoReturn:
+        """End the run naming this estimator: what flight software found it cannot use of its estimates (quadtrack's
+        autopilot: a layout that lacks what the predictor reads, ``CarEstimate.layout_problem``)."""
+        raise PluginFault(f"{self.spec.describe()}: {problem}")
 
 
 class GuardedPredictor(_Guard):
@@ -361,11 +461,33 @@ class FailedAutopilot:
         raise self.fault
 
 
+class GuardedMission(_Guard):
+    """A ``Mission`` plugin whose failures name it: it raised, or returned what is not a ``MissionPlan`` (or a plan
+    whose phase is not one of ``PHASES``)."""
+
+    def __init__(self, part: Mission, spec: PluginSpec) -> None:
+        self.part, self.spec = part, spec
+
+    @property
+    def phase(self) -> Phase:
+        return self.part.phase
+
+    def step(self, now: MissionInput) -> MissionPlan | None:
+        plan = _call(self.spec, "step()", self.part.step, now)
+        if plan is not None and not isinstance(plan, MissionPlan):
+            raise PluginFault(f"{self.spec.describe()} returned {type(plan).__name__} from step(), not MissionPlan")
+        phase = self.part.phase
+        if phase not in PHASES or (plan is not None and plan.phase not in PHASES):
+            raise PluginFault(f"{self.spec.describe()}'s phase is not one of {', '.join(PHASES)}")
+        return plan
+
+
 GUARDS: dict[Role, type] = {
     "estimator": GuardedEstimator,
     "predictor": GuardedPredictor,
     "controller": GuardedController,
     "autopilot": GuardedAutopilot,
+    "mission": GuardedMission,
 }
 
 
@@ -413,7 +535,8 @@ def provenance() -> dict[str, str | None]:
 
 def algorithm_record(label: str, used: Mapping[str, PluginSpec]) -> dict[str, Any]:
     """What produced a run (the metrics' ``algorithm``): the combination's label, each part it built (kind,
-    target, package and version), and quadtrack's version and commit."""
+    target, package and version, an import path's file hash; ``quadtrack.metrics.with_params`` adds the params the
+    scenario gives it), and quadtrack's version and commit."""
     return {
         "label": label,
         "parts": {role: used[role].record() for role in ROLES if role in used},
@@ -424,8 +547,8 @@ def algorithm_record(label: str, used: Mapping[str, PluginSpec]) -> dict[str, An
 def listing() -> str:
     """What ``quadtrack plugins`` prints: every installed plugin by group, with the package it comes from."""
     lines = []
-    for role in ROLES:
-        lines.append(f"{GROUPS[role]} ({role}.kind):")
+    for role in (*ROLES, *COMPONENTS):
+        lines.append(f"{GROUPS[role]} ({KIND_KEY.get(role, f'{role}.kind')}):")
         found = installed(role)
         if not found:
             lines.append("  (none)")

@@ -302,6 +302,7 @@ class RerunRecorder:
             rec.send_blueprint(blueprint(self._duration_s, self.wants_images, trace.landing, grasp=True))
         if self._grasp:
             _grasp(rec, trace, self._scene_roof(), start, stop)
+        rec.flush()  # into the file now: a killed run keeps every row written (the loop writes at least every 1 s)
 
     def _scene_roof(self) -> float:
         return float(self._scene.car_roof_m) if self._scene is not None else 0.25

@@ -260,10 +260,24 @@ def scenario_row(label: str, c: Collected) -> list[str]:
     return row
 
 
+PREDICTION_NOTE = (
+    "pred. RMSE: the car's position predicted for the end of the controller's horizon, against where the car was "
+    "then; it grows with the horizon (a longer one predicts further ahead), so it compares runs of one horizon only."
+)
+
+
 def summary_markdown(
-    order: list[str], collected: dict[str, Collected], wall: float, workers: int, interrupted: bool
+    order: list[str],
+    collected: dict[str, Collected],
+    wall: float,
+    workers: int,
+    interrupted: bool,
+    own: float | None = None,
+    combination: str | None = None,
 ) -> str:
-    """The bench's ``summary.md``: a row per scenario (mean ± std over trials), the landing table, runs not ok."""
+    """The bench's ``summary.md``: a row per scenario (mean ± std over trials), the landing table, runs not ok.
+    A compare's combination (``combination``) states its own run time (``own``: the sum of its runs' seconds), the
+    whole board's wall time beside it."""
     head = [
         "scenario",
         "world",
@@ -277,14 +291,23 @@ def summary_markdown(
         "never settled",
     ]
     rows = [scenario_row(label, collected[label]) for label in order if label in collected and collected[label].metrics]
+    n = sum(len(c.metrics) for c in collected.values())
+    runs = f"{n} run" + ("" if n == 1 else "s")
+    jobs = f"{workers} job" + ("" if workers == 1 else "s")
+    if combination is None:
+        took = f"{runs} in {wall:.1f} s wall with {jobs}"
+    else:  # one combination of a compare, whose runs shared the workers with the others'
+        spent = "" if own is None else f", {own:.1f} s of run time (its runs' seconds added up)"
+        took = f"Combination {combination}: {runs}{spent}; the whole compare took {wall:.1f} s wall"
+        took += f" with {jobs}"
     lines = [
         "# quadtrack bench summary",
         "",
-        f"{sum(len(c.metrics) for c in collected.values())} runs in {wall:.1f} s wall with {workers} jobs"
-        + (" (interrupted: partial)" if interrupted else "")
-        + "; mean ± std over trials.",
+        took + (" (interrupted: partial)" if interrupted else "") + "; mean ± std over trials.",
         "",
         *table(head, rows),
+        "",
+        PREDICTION_NOTE,
     ]
     lines += landing_table(order, collected)
     lines += grasp_table(order, collected)

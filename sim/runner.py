@@ -3,9 +3,11 @@
 A ``Job`` is one run (a scenario, its overrides, a seed, labels); ``run_job`` makes its ``JobResult`` (the metrics
 contract, the run's seconds and, when asked, what the figures need) and never raises: a crash becomes a result
 with ``"status": "error"``. An executor runs jobs and yields their results as they finish: ``LocalPool`` in worker
-processes of this machine (or in this process with one worker), ``RayExecutor`` as Ray tasks on a local Ray or a
-cluster. Both stop the same way: a ``StopFlag`` records the first SIGINT or SIGTERM, the executor keeps what already
-finished and ends what is in flight. ``run_all`` drives either one with a progress bar.
+processes of this machine (also with one worker: a worker that exits, crashes or stops making progress costs its
+run only, an ``error`` with the exit code, the signal or the stall as its reason), ``RayExecutor`` as Ray tasks on
+a local Ray or a cluster (each run watched in its task, ``watched_run``). Both stop the same way: a ``StopFlag``
+records the first SIGINT or SIGTERM, the executor keeps what already finished and ends what is in flight.
+``run_all`` drives either one with a progress bar.
 
 Ray is an optional extra, imported only when a ``RayExecutor`` starts. A local Ray listens on 127.0.0.1 only, keeps
 token authentication on (a fresh token each time) and opens no dashboard; an address joins a running cluster.
@@ -13,7 +15,6 @@ token authentication on (a fresh token each time) and opens no dashboard; an add
 
 from __future__ import annotations
 
-import functools
 import importlib.util
 import json
 import multiprocessing as mp
@@ -26,6 +27,7 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from multiprocessing.connection import wait as wait_for
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
@@ -38,6 +40,9 @@ if TYPE_CHECKING:  # numpy and the figures' data types: not for --help
 INSTALL_HINT = "{what} needs Ray, an optional extra: pip install -e '.[sweep]' (or pip install 'ray>=2.61,<3')"
 THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")  # one run per CPU: no BLAS threads
 OBJECT_STORE_BYTES = 256 * 2**20  # results are small; Ray's default would claim 30 % of the free memory
+# A run that reports no progress this long is killed (--run-timeout). A stepping run reports every second; its
+# build (MuJoCo's model, the plugins' imports) takes seconds: only a run that hangs comes near it.
+DEFAULT_RUN_TIMEOUT_S = 300.0
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -95,8 +100,9 @@ def failed(job: Job, reason: str, seconds: float, lost: bool = False) -> JobResu
     return JobResult(job, Metrics.failed(job.label, job.seed, reason, seconds).to_dict(), seconds, lost=lost)
 
 
-def run_job(job: Job, traces: bool = True) -> JobResult:
-    """One run, its metrics and (``traces``) what the figures need. Never raises: failures become results."""
+def run_job(job: Job, traces: bool = True, progress: Callable[[], None] | None = None) -> JobResult:
+    """One run, its metrics and (``traces``) what the figures need. Never raises: failures become results.
+    ``progress`` is called as the run goes (at least every second of wall time while it steps)."""
     from quadtrack import factory
     from quadtrack.loop import NullRecorder, Recorder
     from quadtrack.metrics import scenario_metrics
@@ -105,12 +111,16 @@ def run_job(job: Job, traces: bool = True) -> JobResult:
     t0 = time.perf_counter()
     try:
         scenario = load_scenario(job.path, list(job.overrides), job.seed, text=job.text)
+        if progress is not None:
+            progress()
         parts = factory.build(scenario)
         recorder: Recorder = NullRecorder()
         if job.rrd is not None:
             from quadtrack.recording import RerunRecorder
 
             recorder = RerunRecorder(Path(job.rrd), f"{job.label}-seed{job.seed}")
+        if progress is not None:
+            recorder = Progress(recorder, progress)
         trace, outcome = parts.run(recorder)
         metrics = scenario_metrics(
             scenario, trace, outcome, job.label, job.seed, job.overrides, parts.algorithm
@@ -121,6 +131,33 @@ def run_job(job: Job, traces: bool = True) -> JobResult:
     # a run that ended at its first step (a plugin that failed to import or build) has no curve to draw
     drawn = traces and trace.steps > 0
     return JobResult(job, metrics, seconds, run_traces(job, trace, 1.0 / scenario.rates_hz.camera) if drawn else None)
+
+
+class Progress:
+    """A recorder that calls ``beat`` whenever the loop hands it rows (quadtrack.loop: at least every second of
+    wall time while the run steps), then passes everything on to ``inner``."""
+
+    def __init__(self, inner: Any, beat: Callable[[], None]) -> None:
+        self.inner, self.beat = inner, beat
+
+    @property
+    def wants_images(self) -> bool:
+        return bool(self.inner.wants_images)
+
+    def begin(self, trace: Any, scene: Any, duration_s: float) -> None:
+        self.beat()
+        self.inner.begin(trace, scene, duration_s)
+
+    def image(self, t: float) -> None:
+        self.inner.image(t)
+
+    def write(self, trace: Any, start: int, stop: int) -> None:
+        self.beat()
+        self.inner.write(trace, start, stop)
+
+    def end(self, trace: Any, outcome: Any) -> None:
+        self.beat()
+        self.inner.end(trace, outcome)
 
 
 def run_traces(job: Job, trace: Any, camera_dt: float) -> RunTraces:
@@ -168,12 +205,53 @@ def worker_init() -> None:
     single_threaded_math()
 
 
-def ray_task(job: Job, traces: bool) -> JobResult:
-    """A Ray task: one run (the worker's one-time imports before the clock starts)."""
+def ray_task(job: Job, traces: bool, run_timeout_s: float | None = None) -> JobResult:
+    """A Ray task: one run (the worker's one-time imports before the clock starts), watched (``watched_run``)."""
     import quadtrack.factory  # noqa: F401  (MuJoCo and the rest, once per worker)
 
     single_threaded_math()
-    return run_job(job, traces)
+    return watched_run(job, traces, DEFAULT_RUN_TIMEOUT_S if run_timeout_s is None else run_timeout_s)
+
+
+class RunStalled(Exception):
+    """Raised into a run that made no progress for ``timeout_s`` (``watched_run``)."""
+
+    timeout_s = DEFAULT_RUN_TIMEOUT_S
+
+    def __str__(self) -> str:
+        return stalled(self.timeout_s)
+
+
+def watched_run(job: Job, traces: bool, timeout_s: float) -> JobResult:
+    """``run_job`` in this thread, watched by another: a run that makes no progress for ``timeout_s`` gets
+    ``RunStalled`` raised into it (a plugin stuck in Python code: its run ends with status error, that reason);
+    one still stuck ``timeout_s`` later (inside C code) ends the process. For a Ray worker, where a fork of
+    the worker is not safe (its threads' locks) and a forkserver would import Ray's worker script again."""
+    import ctypes
+    import threading
+
+    beat = [time.monotonic()]
+    done = threading.Event()
+    target = threading.get_ident()
+    raised = type("RunStalled", (RunStalled,), {"timeout_s": timeout_s})
+
+    def progress() -> None:
+        beat[0] = time.monotonic()
+
+    def watch() -> None:
+        while not done.wait(0.5):
+            if time.monotonic() - beat[0] > timeout_s:
+                ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(target), ctypes.py_object(raised))
+                if not done.wait(timeout_s):
+                    os._exit(70)  # stuck where no exception reaches: the process goes (Ray reports it lost)
+                return
+
+    watcher = threading.Thread(target=watch, name="quadtrack-run-watch", daemon=True)
+    watcher.start()
+    try:
+        return run_job(job, traces, progress)
+    finally:
+        done.set()
 
 
 # -- stopping ------------------------------------------------------------------------------------------------
@@ -217,41 +295,186 @@ def parallel_map(function: Callable[[T], R], items: Sequence[T], workers: int) -
         return pool.map(function, items)
 
 
-class LocalPool:
-    """Worker processes on this machine (this process itself with one worker)."""
+def exit_reason(exitcode: int | None) -> str:
+    """Why a worker process ended without a result: its signal (``killed by SIGSEGV``) or its exit code."""
+    if exitcode is not None and exitcode < 0:
+        try:
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = f"signal {-exitcode}"
+        return f"its worker process was killed by {name}"
+    return f"its worker process exited with code {exitcode} before the run ended"
 
-    def __init__(self, workers: int, traces: bool = True) -> None:
+
+def stalled(timeout_s: float) -> str:
+    return f"no progress for {timeout_s:g} s (--run-timeout)"
+
+
+@dataclass
+class Worker:
+    """One worker process of a ``LocalPool``, its end of the pipe, the time of its run's last progress
+    (``beat``, ``time.monotonic`` in shared memory) and the job it runs."""
+
+    process: Any
+    conn: Any
+    beat: Any
+    job: Job | None = None
+    started: float = 0.0
+
+
+def die_with_parent() -> None:
+    """On Linux, SIGKILL this process when its parent dies (a bench or a Ray worker killed): no run left behind."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    parent = os.getppid()
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # it died before the call
+        os._exit(1)
+
+
+def serve(conn: Any, beat: Any, traces: bool) -> None:
+    """A worker process's life: a job in, its result out, until the pipe closes or brings None. The imports come
+    first (MuJoCo and the rest, once): they are not a run's time, nor a stall."""
+    die_with_parent()
+    worker_init()
+    import quadtrack.factory  # noqa: F401
+
+    def progress() -> None:
+        beat.value = time.monotonic()
+
+    while True:
+        try:
+            job = conn.recv()
+        except (EOFError, OSError):
+            return
+        if job is None:
+            return
+        progress()
+        conn.send(run_job(job, traces, progress))
+
+
+class LocalPool:
+    """Worker processes on this machine (one process per worker, a pipe each; also with one worker, so that a run
+    that exits, crashes or hangs cannot take the bench with it). A worker that dies makes its run an ``error``
+    with the exit code or signal as the reason and is replaced; a run whose worker reports no progress for
+    ``run_timeout_s`` (quadtrack.loop hands rows over at least every second) is killed and becomes an
+    ``error`` too. A stop ends the workers: SIGTERM, then SIGKILL after ``grace_s``."""
+
+    def __init__(
+        self,
+        workers: int,
+        traces: bool = True,
+        run_timeout_s: float | None = None,
+        grace_s: float = 2.0,
+    ) -> None:
         self.workers = max(1, workers)
         self.where = f"this machine ({self.workers} worker{'s' if self.workers != 1 else ''})"
         self.traces = traces
+        self.run_timeout_s = DEFAULT_RUN_TIMEOUT_S if run_timeout_s is None else run_timeout_s
+        self.grace_s = grace_s
+
+    def _start(self, context: Any) -> Worker:
+        mine, theirs = context.Pipe(duplex=True)
+        beat = context.RawValue("d", 0.0)  # 0: still starting (its imports are no run's stall)
+        process = context.Process(target=serve, args=(theirs, beat, self.traces), daemon=True)
+        process.start()
+        theirs.close()
+        return Worker(process, mine, beat)
 
     def run(self, jobs: Sequence[Job], stop: StopFlag) -> Iterator[JobResult]:
-        if self.workers <= 1 or len(jobs) <= 1:
-            for job in jobs:  # a stop ends the suite after the run in flight
-                if stop.signum is not None:
-                    return
-                yield run_job(job, self.traces)
+        if not jobs:
             return
-        pool = _fork_context().Pool(min(self.workers, len(jobs)), initializer=worker_init)
-        finished = False
+        context = _fork_context()
+        queue = list(reversed(jobs))
+        pool: list[Worker] = []
         try:
-            results = pool.imap_unordered(functools.partial(run_job, traces=self.traces), jobs)
-            for _ in jobs:
-                while True:
-                    if stop.signum is not None:
-                        return  # the finally clause ends the runs in flight
-                    try:
-                        result = results.next(timeout=0.2)
-                    except mp.TimeoutError:
+            for _ in range(min(self.workers, len(jobs))):
+                pool.append(self._start(context))
+            for worker in pool:
+                self._give(worker, queue)
+            while stop.signum is None:
+                busy = [w for w in pool if w.job is not None]
+                if not busy:
+                    return
+                waitables = [w.conn for w in busy] + [w.process.sentinel for w in busy]
+                wait_for(waitables, timeout=0.2)
+                for i, worker in enumerate(pool):
+                    if worker.job is None or stop.signum is not None:
                         continue
-                    break
-                yield result
-            pool.close()
-            finished = True
+                    result = self._collect(worker)
+                    if result is None:
+                        continue
+                    if not worker.process.is_alive() or worker.conn.closed:
+                        self._end([worker], grace_s=0.0)
+                        worker = pool[i] = self._start(context)
+                    self._give(worker, queue)
+                    yield result
         finally:
-            if not finished:
-                pool.terminate()
-            pool.join()
+            self._end(pool, self.grace_s)
+
+    def _give(self, worker: Worker, queue: list[Job]) -> None:
+        """The next job to an idle worker (none left: it stays idle)."""
+        worker.job = None
+        if queue:
+            job = queue.pop()
+            worker.started = time.monotonic()
+            worker.conn.send(job)
+            worker.job = job
+
+    def _collect(self, worker: Worker) -> JobResult | None:
+        """The worker's result if it has one; an error result if it died or stalled (it is killed then); else
+        None (still running)."""
+        job = worker.job
+        assert job is not None
+        now = time.monotonic()
+        if worker.conn.poll():
+            try:
+                result: JobResult = worker.conn.recv()
+                return result
+            except Exception:  # it died while sending (EOF, a half message that does not unpickle)
+                pass
+            worker.conn.close()
+            worker.process.join(timeout=5.0)
+            return failed(job, exit_reason(worker.process.exitcode), now - worker.started)
+        if not worker.process.is_alive():
+            worker.process.join()
+            worker.conn.close()
+            return failed(job, exit_reason(worker.process.exitcode), now - worker.started)
+        beat = worker.beat.value  # the worker's own clock of its run: set when it takes the job, then as it goes
+        if beat > 0.0 and now - max(beat, worker.started) > self.run_timeout_s:
+            worker.process.kill()
+            worker.process.join()
+            worker.conn.close()
+            return failed(job, stalled(self.run_timeout_s), now - worker.started)
+        return None
+
+    @staticmethod
+    def _end(pool: Sequence[Worker], grace_s: float) -> None:
+        """End the workers: idle ones are told to go, busy ones get SIGTERM; whatever is still alive after
+        ``grace_s`` gets SIGKILL."""
+        for worker in pool:
+            if worker.process.is_alive():
+                if worker.job is None and not worker.conn.closed:
+                    try:
+                        worker.conn.send(None)
+                    except OSError:
+                        worker.process.terminate()
+                else:
+                    worker.process.terminate()
+        deadline = time.monotonic() + grace_s
+        for worker in pool:
+            worker.process.join(timeout=max(0.0, deadline - time.monotonic()))
+            if worker.process.is_alive():
+                worker.process.kill()
+                worker.process.join(timeout=5.0)
+            if not worker.conn.closed:
+                worker.conn.close()
+            worker.job = None
 
     def close(self) -> None:
         return None
@@ -301,10 +524,16 @@ class RayExecutor:
     temp_dir: Path | None
     traces: bool = True
     lost_workers: int = 0
+    run_timeout_s: float | None = None
 
     @classmethod
     def start(
-        cls, address: str | None, jobs: int | None, traces: bool = True, what: str = "quadtrack sweep"
+        cls,
+        address: str | None,
+        jobs: int | None,
+        traces: bool = True,
+        what: str = "quadtrack sweep",
+        run_timeout_s: float | None = None,
     ) -> RayExecutor:
         """A local Ray with ``jobs`` CPUs (default: all), or the cluster at ``address`` (at most ``jobs`` at
         once). A ``ConfigError`` without Ray (naming ``what`` needs it) or when it cannot start or join."""
@@ -329,7 +558,7 @@ class RayExecutor:
                     raise
                 raise ConfigError(f"cannot start a local Ray: {first_line(exc)}") from None
             where = f"a local Ray on 127.0.0.1 ({workers} CPUs)"
-            return cls(ray, workers, 2 * workers, where, temp_dir, traces)
+            return cls(ray, workers, 2 * workers, where, temp_dir, traces, run_timeout_s=run_timeout_s)
         try:
             ray.init(
                 address=address,
@@ -343,7 +572,8 @@ class RayExecutor:
             ) from None
         cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
         workers = min(cpus, jobs) if jobs else cpus
-        return cls(ray, workers, workers if jobs else 2 * workers, f"the Ray cluster at {address}", None, traces)
+        where = f"the Ray cluster at {address}"
+        return cls(ray, workers, workers if jobs else 2 * workers, where, None, traces, run_timeout_s=run_timeout_s)
 
     def run(self, jobs: Sequence[Job], stop: StopFlag) -> Iterator[JobResult]:
         """Keep ``in_flight`` tasks going; on a stop, yield what already finished and cancel the rest (forced: a
@@ -355,7 +585,7 @@ class RayExecutor:
 
         def fill() -> None:
             while stop.signum is None and len(pending) < self.in_flight and (job := next(queue, None)) is not None:
-                pending[remote.remote(job, self.traces)] = job
+                pending[remote.remote(job, self.traces, self.run_timeout_s)] = job
 
         fill()
         while pending and stop.signum is None:

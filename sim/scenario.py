@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeVar
 
 import yaml
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, PrivateAttr, ValidationError, model_validator
 
 from quadtrack import vehicles
 from quadtrack.aero import WorldConfig
@@ -102,18 +102,50 @@ class ModelError(Section):
     ] = 0.0
 
 
+Params = Annotated[
+    dict[str, Any],
+    Setting("", "the plugin's own parameters, as its `Params` model declares them (the built-ins take none)"),
+]
+
+
+def _kind_setting(role: str, builtins: str) -> Setting:
+    return Setting(
+        "",
+        f"the {role}: a registered name (`quadtrack plugins`; built-in: {builtins}) or an import path `module:Class`",
+    )
+
+
+Kind = Annotated[str, Field(min_length=1, max_length=200)]
+
+
 @derived(take(LandingConfig, "start_s"))
 class MissionSection(Derived):
     """What the flight is for: ``track`` the car throughout, ``land`` on it from ``start_s`` on, or ``grasp`` the
     payload on its roof (``car.payload``) then and fly on with it."""
 
     kind: Annotated[
-        Literal["track", "land", "grasp"],
-        Setting("", "`track` the car for the whole run, `land` on its roof, or `grasp` the `car.payload` off it"),
+        Kind,
+        Setting(
+            "",
+            "the mission, a plugin of `quadtrack.missions`: `track` the car for the whole run, `land` on its roof, "
+            "`grasp` the `car.payload` off it, or another's registered name or import path `module:Class`",
+        ),
     ] = "track"
+    params: Params = Field(default_factory=dict)
 
 
-@derived(take(AutopilotConfig, "offset_m", "yaw", "view_hold_s", "lost_after_s", "search_climb_m", "search_rate_mps"))
+@derived(
+    take(
+        AutopilotConfig,
+        "offset_m",
+        "yaw",
+        "view_hold_s",
+        "lost_after_s",
+        "search_climb_m",
+        "search_rate_mps",
+        "acquire_prior",
+    )
+)
 class QuadSection(Derived):
     """The quadrotor: its start, mission and tracking offset, and how far the simulated one is from the
     autopilot's model of it."""
@@ -135,22 +167,6 @@ class QuadSection(Derived):
         from quadtrack.world import AirframeChanges
 
         return AirframeChanges(self.rotor_time_constant_s, self.model_error.mass, self.model_error.inertia)
-
-
-Params = Annotated[
-    dict[str, Any],
-    Setting("", "the plugin's own parameters, as its `Params` model declares them (the built-ins take none)"),
-]
-
-
-def _kind_setting(role: str, builtins: str) -> Setting:
-    return Setting(
-        "",
-        f"the {role}: a registered name (`quadtrack plugins`; built-in: {builtins}) or an import path `module:Class`",
-    )
-
-
-Kind = Annotated[str, Field(min_length=1, max_length=200)]
 
 
 class PartSection(Derived):
@@ -218,6 +234,17 @@ class AutopilotSection(Section):
     params: Params = Field(default_factory=dict)
 
 
+class SensorSection(Section):
+    """One more sensor of the quad (the scenario's ``sensors.NAME``): a plugin of ``quadtrack.sensors``."""
+
+    kind: Annotated[Kind, _kind_setting("sensor", "`state`, `shim`, `rendered`")]
+    params: Params = Field(default_factory=dict)
+
+
+SensorName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=64)]
+RESERVED_SENSORS = ("state", "camera")  # the typed two: quad.sensing and the camera section
+
+
 @derived(
     take(MPCConfig),
     take(OSQPSettings, solver_max_iter="max_iter"),
@@ -270,6 +297,14 @@ class Scenario(Section):
     world: WorldConfig = WorldConfig()
     car: CarConfig = CarConfig()
     camera: CameraConfig = CameraConfig()
+    sensors: Annotated[
+        dict[SensorName, SensorSection],
+        Setting(
+            "",
+            "more sensors of the quad, by name: each `{kind, params}`, a plugin of `quadtrack.sensors` "
+            "(`quadtrack plugins`); what each delivers reaches the autopilot in `Observation.messages[NAME]`",
+        ),
+    ] = Field(default_factory=dict)
     quad: QuadSection = QuadSection()
     estimator: EstimatorSection = EstimatorSection()
     predictor: PredictorSection = PredictorSection()
@@ -277,11 +312,32 @@ class Scenario(Section):
     autopilot: AutopilotSection = AutopilotSection()
     mpc: MPCSection = MPCSection()
     limits: LimitsSection = LimitsSection()
+    _base_dir: str | None = PrivateAttr(default=None)  # the file's folder (``validate``), not a key
+
+    @property
+    def base_dir(self) -> str | None:
+        """The scenario file's folder, from which components read the files their params name (``None``: the
+        scenario was not read from a file; relative paths are the working directory's)."""
+        return self._base_dir
+
+    @model_validator(mode="after")
+    def _sensor_names(self) -> Scenario:
+        prior = self.quad.acquire_prior
+        if prior is not None and prior not in self.sensors:
+            named = ", ".join(self.sensors) or "none"
+            raise ValueError(f"quad.acquire_prior: {prior!r} is not a sensor of the scenario's `sensors` ({named})")
+        for name in self.sensors:
+            if name in RESERVED_SENSORS:
+                raise ValueError(
+                    f"sensors.{name}: the name is the built-in {name} sensor's (configured by "
+                    f"{'quad.sensing' if name == 'state' else 'the camera section'}); give another"
+                )
+        return self
 
     @model_validator(mode="after")
     def _landing_in_time(self) -> Scenario:
         mission = self.quad.mission
-        if mission.kind != "track" and mission.start_s >= self.duration_s:
+        if mission.kind in ("land", "grasp") and mission.start_s >= self.duration_s:
             raise ValueError(
                 f"quad.mission.start_s ({mission.start_s:g} s) must be before the run ends (duration_s "
                 f"{self.duration_s:g} s)"
@@ -408,7 +464,10 @@ class Scenario(Section):
         camera_position_body_m: tuple[float, float, float],
         camera_rotation_body: Any,
         gear_height_m: float = 0.0,
+        camera_fov_deg: tuple[float, float] | None = None,
     ) -> AutopilotConfig:
+        """The autopilot's settings; ``camera_fov_deg`` the camera's field of view as the mounting states it (the
+        search for a car not seen yet uses it with a camera that has one: a rendered camera, a shim's view cone)."""
         mission, sensing = self.quad.mission, self.quad.sensing
         landing = None
         if mission.kind == "land":
@@ -433,7 +492,13 @@ class Scenario(Section):
             camera_noise=self.camera.noise,
             own_position_sd_m=0.0 if sensing is None else sensing.position_sd_m,
             own_attitude_sd_rad=0.0 if sensing is None else sensing.attitude_sd_rad,
+            acquire_fov_deg=camera_fov_deg if self._camera_has_view else None,
         )
+
+    @property
+    def _camera_has_view(self) -> bool:
+        """Whether the camera sees the car only inside a field of view (rendered, or a shim with a view cone)."""
+        return self.camera.kind == "rendered" or self.camera.fov_half_angle_deg is not None
 
     def parts(self) -> dict[str, PartSection | ControllerSection | AutopilotSection]:
         """The replaceable parts' sections, by role (``quadtrack.plugins.ROLES``)."""
@@ -538,6 +603,15 @@ def parse_yaml(text: str, source: str) -> Any:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        context, opened = getattr(exc, "context", None) or "", getattr(exc, "context_mark", None)
+        unclosed = re.fullmatch(r"while (?:parsing|scanning) an? (flow sequence|flow mapping|quoted scalar)", context)
+        if unclosed and opened is not None and mark is not None and opened.line != mark.line:
+            # a bracket or a quote left open: where it opened, not where the parser gave up (the file's end)
+            raise ConfigError(
+                f"not valid YAML at line {opened.line + 1}, column {opened.column + 1}: the {unclosed.group(1)} "
+                f"begun there is not closed ({problem}{where})",
+                source=source,
+            ) from None
         raise ConfigError(f"not valid YAML{where}: {problem}", source=source) from None
 
 
@@ -621,8 +695,9 @@ def json_schema() -> dict[str, Any]:
     return describe_schema(schema, Scenario)
 
 
-def validate(data: Any, source: str, default_name: str | None = None) -> Scenario:
-    """A ``Scenario`` from parsed YAML; every problem is reported, each with its dotted field."""
+def validate(data: Any, source: str, default_name: str | None = None, base_dir: str | None = None) -> Scenario:
+    """A ``Scenario`` from parsed YAML; every problem is reported, each with its dotted field. ``base_dir`` is the
+    scenario file's folder, from which components read the files their params name (``scenario.base_dir``)."""
     if not isinstance(data, dict):
         raise ConfigError(f"a scenario must be a mapping of keys, got {type(data).__name__}", source=source)
     preset = data.get("preset")
@@ -642,22 +717,30 @@ def validate(data: Any, source: str, default_name: str | None = None) -> Scenari
                 problems.append(problem)
         field, message = problems[0]
         raise ConfigError(message, source=source, field=field, problems=problems) from None
-    problems = _plugin_problems(scenario)
+    problems = _plugin_problems(scenario, base_dir)
     if problems:
         field, message = problems[0]
         raise ConfigError(message, source=source, field=field, problems=problems)
     if scenario.name is None and default_name is not None:
         scenario = scenario.model_copy(update={"name": default_name})
+    scenario._base_dir = base_dir
     return scenario
 
 
-def _plugin_problems(scenario: Scenario) -> list[tuple[str | None, str]]:
+def _plugin_problems(scenario: Scenario, base_dir: str | None = None) -> list[tuple[str | None, str]]:
     """Each part's ``kind`` must name a plugin and its ``params`` be ones it declares (``quadtrack.plugins``)."""
     from quadtrack import plugins
 
     problems: list[tuple[str | None, str]] = []
     for role, section in scenario.parts().items():
         problems += plugins.params_problems(role, section.kind, section.params)  # type: ignore[arg-type]
+    # the world's components: their params may name files, read from the scenario's folder, that must last the run
+    context = {"base_dir": base_dir, "duration_s": scenario.duration_s}
+    problems += plugins.params_problems("car", scenario.car.kind, scenario.car.params, context)
+    for name, sensor in scenario.sensors.items():
+        problems += plugins.params_problems("sensor", sensor.kind, sensor.params, context, at=f"sensors.{name}")
+    mission = scenario.quad.mission
+    problems += plugins.params_problems("mission", mission.kind, mission.params, context, at="quad.mission")
     return problems
 
 
@@ -784,4 +867,4 @@ def load_scenario(
         if seed is not None:
             data["seed"] = seed
     source = str(path) if not overrides else f"{path} (with --set)"
-    return validate(data, source, default_name=path.stem)
+    return validate(data, source, default_name=path.stem, base_dir=str(path.resolve().parent))

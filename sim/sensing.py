@@ -15,7 +15,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from quadtrack.contracts import QuadTruth, SensedTruth, StateMeasurement
+from quadtrack.contracts import QuadTruth, SensedTruth, StateMeasurement, TraceColumn
 from quadtrack.geometry import wrap_angle
 from quadtrack.noise import GaussMarkov, LatencyQueue
 from quadtrack.section import NonNegative, Section
@@ -44,7 +44,10 @@ class SensingConfig(Section):
 
 class StateSensor:
     """Samples the quad's state every ``1 / rate_hz`` and delivers the samples ``latency_s`` late (a
-    ``quadtrack.contracts.Sensor``)."""
+    ``quadtrack.contracts.Sensor``). Its trace column ``drift_m`` is the truth of its slowly varying position error
+    (``sensors.state.drift_m``): the frame the autopilot places the car in drifts by it."""
+
+    columns = (TraceColumn("drift_m", (3,), "m", "the truth: the state estimate's slowly varying position error now"),)
 
     def __init__(self, config: SensingConfig, rng: np.random.Generator) -> None:
         self.config = config
@@ -60,6 +63,9 @@ class StateSensor:
     def drift_m(self) -> np.ndarray:
         """The position estimate's slowly varying error now (the truth, for tests and the metrics)."""
         return self._drift.value.copy()
+
+    def row(self) -> dict[str, object]:
+        return {"drift_m": self.drift_m}
 
     @property
     def next_sample_s(self) -> float:

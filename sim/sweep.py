@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 from pydantic import Field, JsonValue, model_validator
 
 from quadtrack.errors import ConfigError
+from quadtrack.paths import unwritable
 from quadtrack.report import Column, Stat, load_model, lookup, not_ok, stat, table
 from quadtrack.runner import (
     Job,
@@ -485,13 +486,23 @@ def run_sweep(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)
     the_plan = plan(spec, str(args.spec))
     out: Path = args.out if args.out is not None else Path("bench") / "sweeps" / spec.name
+    if out.exists() and not out.is_dir():
+        raise ConfigError("is not a directory", source=str(out))
+    why = unwritable(out)
+    if why is not None:  # before Ray starts and anything runs
+        raise ConfigError(f"cannot write the sweep's outputs here ({why})", source=str(out))
     results = out / "results.jsonl"
     planned = planned_keys(the_plan.entries)
     earlier = [m for m in read_results(results, line_key) if line_key(m) in planned] if args.resume else []
     tally = Tally(lines=list(earlier), keys={line_key(m) for m in earlier})
     entry_of = {j: e for e in the_plan.entries for j in e.jobs if (e.cell.id, e.label, j.seed) not in tally.keys}
     # Ray is found and started before any output: without it, or without a cluster, nothing is touched
-    executor = RayExecutor.start(ray_address(args.address), args.jobs, traces=False) if entry_of else None
+    timeout = getattr(args, "run_timeout", None)
+    executor = (
+        RayExecutor.start(ray_address(args.address), args.jobs, traces=False, run_timeout_s=timeout)
+        if entry_of
+        else None
+    )
     stop = StopFlag()
     fd = -1
 

@@ -320,7 +320,17 @@ def read_airframe(model: mujoco.MjModel) -> Airframe:
         gravity_mps2=float(-model.opt.gravity[2]),
         rotor_names=ROTOR_ACTUATORS,
         rotor_time_constant_s=_rotor_lag(model),
+        rotor_thrust_coeff=_thrust_coeff(model),
     )
+
+
+def _thrust_coeff(model: mujoco.MjModel) -> float | None:
+    """k_f, the rotors' thrust per rotor speed squared, from the MJCF's ``rotor_thrust_coeff`` numeric (``None``:
+    a model that states none)."""
+    try:
+        return float(model.numeric("rotor_thrust_coeff").data[0])
+    except KeyError:
+        return None
 
 
 def _rotor_lag(model: mujoco.MjModel) -> float:

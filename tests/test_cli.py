@@ -24,6 +24,7 @@ SHORT = ["--trials", "1", "--jobs", "1", "--set", "duration_s=2"]
 
 
 # -- 1. a reader that closes stdout early ----------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "argv",
     [["schema"], ["check", str(SCENARIOS)], ["run", str(PAPER), "--no-rrd", "--set", "duration_s=0.2"]],
@@ -42,6 +43,7 @@ def test_a_closed_stdout_ends_the_command_quietly_with_141(argv: list[str]) -> N
     assert proc.stderr == ""  # no BrokenPipeError traceback, no "Exception ignored" at exit
 
 
+@pytest.mark.slow
 def test_a_pipe_into_head_gets_its_lines_and_no_traceback() -> None:
     proc = subprocess.run(
         f"{shlex.quote(sys.executable)} -m quadtrack schema | head -n 2",
@@ -54,6 +56,7 @@ def test_a_pipe_into_head_gets_its_lines_and_no_traceback() -> None:
 
 
 # -- 2. directories are read with their subfolders -------------------------------------------------------------
+@pytest.mark.slow
 def test_check_and_bench_read_a_directorys_subfolders(tmp_path: Path, capsys) -> None:
     assert main(["check", str(SCENARIOS)]) == 0
     out = capsys.readouterr().out
@@ -133,6 +136,7 @@ def _baseline(path: Path, steady_max: float) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_check_judges_only_what_ran_and_rejudges_results_without_running(tmp_path: Path, capsys) -> None:
     lax, tight = _baseline(tmp_path / "lax.yaml", 1.0), _baseline(tmp_path / "tight.yaml", 0.0001)
     out = tmp_path / "bench"
@@ -171,9 +175,11 @@ def test_check_judges_only_what_ran_and_rejudges_results_without_running(tmp_pat
 
 def _ci_gates() -> list[list[str]]:
     """The benchmark gates' commands in .ci/run: the default combination's, then the other combinations'."""
-    lines = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line.startswith("quadtrack bench ")]
+    text = (ROOT / ".ci" / "run").read_text().replace("\\\n", " ")  # continued lines joined
+    lines = [line.strip() for line in text.splitlines() if line.strip().startswith("quadtrack bench ")]
     assert len(lines) == 2
-    return [shlex.split(line) for line in lines]
+    commands = [shlex.split(line) for line in lines]
+    return [c[: c.index(">")] if ">" in c else c for c in commands]  # its output's redirection is not the gate's
 
 
 def _ci_gate() -> list[str]:
@@ -195,6 +201,7 @@ def test_the_ci_gate_holds_every_other_combination_by_its_own_section() -> None:
         assert baseline.combinations[label], label  # a section of its own, with scenarios
 
 
+@pytest.mark.slow
 def test_the_ci_gate_passes_results_within_every_bound_and_fails_a_missed_one(tmp_path: Path, capsys) -> None:
     """The gate's own flags (its baseline, --require-all) on results.jsonl made at each bound of the baseline."""
     command = _ci_gate()

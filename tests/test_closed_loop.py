@@ -13,6 +13,8 @@ from quadtrack.metrics import compute
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 
+pytestmark = pytest.mark.slow  # every test flies a 12 s circle
+
 CIRCLE = SCENARIOS / "hard" / "circle_2.5.yaml"  # 28.6 deg/s: the heading turns through 360 deg in 12.6 s
 
 

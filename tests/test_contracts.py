@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from quadtrack.contracts import (
     ATT,
@@ -137,6 +138,7 @@ def _typed(ctx: PartContext) -> tuple[CarEstimator, Predictor, Controller]:
     return AlphaBetaEstimator(ctx), ConstantVelocityPredictor(ctx), CascadedPD(ctx)
 
 
+@pytest.mark.slow
 def test_the_autopilot_flies_the_paper_scenario_on_parts_that_only_implement_the_protocols() -> None:
     scenario = load_scenario(PAPER)
     made: dict[str, object] = {}
@@ -165,6 +167,7 @@ def test_the_autopilot_flies_the_paper_scenario_on_parts_that_only_implement_the
     assert metrics["estimation"]["pos_rmse_m"] < 0.05
 
 
+@pytest.mark.slow
 def test_a_trivial_controller_replaces_the_mpc_without_touching_the_package() -> None:
     scenario = load_scenario(PAPER)
     trace, outcome = build(scenario, controller=CascadedPD).run()
@@ -203,6 +206,7 @@ class FailingPD(CascadedPD):
         return Command.wrench(np.full(4, np.nan)), report
 
 
+@pytest.mark.slow
 def test_a_command_no_rotor_can_take_ends_the_run_as_an_error_and_sends_nothing() -> None:
     scenario = load_scenario(PAPER, ["duration_s=2"])
     for how, words in (

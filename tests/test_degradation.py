@@ -12,6 +12,8 @@ from quadtrack.factory import build
 from quadtrack.metrics import scenario_metrics, tracking_error
 from quadtrack.scenario import validate
 
+pytestmark = pytest.mark.slow  # every test flies a 6 s turn at 0.9 g
+
 DURATION_S = 6.0
 
 

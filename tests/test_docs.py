@@ -74,6 +74,7 @@ def test_derived_sections_keep_the_dataclasses_settings() -> None:
         MPCSection(horizon=1)
 
 
+@pytest.mark.slow
 def test_readme_key_table_is_the_models() -> None:
     """Regenerate with ``python -c 'from quadtrack.keys import table; from quadtrack.scenario import Scenario;
     print(table(Scenario))'``."""

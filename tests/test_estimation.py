@@ -126,6 +126,7 @@ def test_straight_run_position_rmse_below_measurement_sigma() -> None:
     assert syn.position_rmse(run) < sigma
 
 
+@pytest.mark.slow
 def test_paper_filter_is_consistent_nees() -> None:
     """Averaged NEES over trials stays inside its two-sided 99 % chi-square bounds at almost every step."""
     trials, seconds = 24, 10.0
@@ -146,6 +147,7 @@ def test_paper_filter_is_consistent_nees() -> None:
     assert 4.0 < mean.mean() < 6.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["paper", "ctra", "imm"])
 def test_circle_across_pi_has_no_yaw_jump(kind: str) -> None:
     start, program = syn.circle(speed=2.0, radius=4.0, yaw0=3.0)
@@ -157,6 +159,7 @@ def test_circle_across_pi_has_no_yaw_jump(kind: str) -> None:
     assert min(e.yaw for e in run.estimates) < -3.0 and max(e.yaw for e in run.estimates) > 3.0
 
 
+@pytest.mark.slow
 def test_turn_model_beats_paper_model_on_a_circle() -> None:
     start, program = syn.circle(speed=2.0, radius=4.0)
     paper = syn.prediction_rmse(syn.run(start, program, EstimatorConfig(kind="paper"), seconds=15.0))
@@ -165,6 +168,7 @@ def test_turn_model_beats_paper_model_on_a_circle() -> None:
     assert ctra < 0.5 * paper and imm < 0.5 * paper, (paper, ctra, imm)
 
 
+@pytest.mark.slow
 def test_outlier_is_rejected_and_counted() -> None:
     start, program = syn.straight(1.25)
 

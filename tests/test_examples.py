@@ -5,10 +5,14 @@ point, and flies the paper's 1.25 m/s scenario within its target when a scenario
 
 from __future__ import annotations
 
+import ast
 import functools
 import importlib
 import json
 import math
+import re
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -22,7 +26,7 @@ from quadtrack_ukf.tracker import YAW_RATE, ctra
 
 from quadtrack import plugins
 from quadtrack.cli import main
-from quadtrack.contracts import CarEstimator, Controller, PartContext
+from quadtrack.contracts import PUBLIC_MODULES, CarEstimator, Controller, PartContext
 from quadtrack.control.saturation import WrenchLimiter
 from quadtrack.factory import build
 from quadtrack.paths import SCENARIOS
@@ -97,6 +101,43 @@ def test_the_plugins_implement_their_protocols_at_run_time() -> None:
     assert ukf.step(0.0).estimate is None
 
 
+def _quadtrack_imports(path: Path) -> set[str]:
+    """The quadtrack modules a source file imports (``import quadtrack.x``, ``from quadtrack.x import y``; a name
+    imported from the package itself, ``from quadtrack import x``, as ``quadtrack.x``)."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.split(".")[0] == "quadtrack"}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module is not None:
+            if node.module == "quadtrack":
+                found |= {f"quadtrack.{a.name}" for a in node.names}
+            elif node.module.startswith("quadtrack."):
+                found.add(node.module)
+    return found
+
+
+def test_the_examples_import_only_documented_modules() -> None:
+    sources = sorted(p for p in EXAMPLES.glob("*/**/*.py") if ".egg-info" not in str(p))
+    assert {p.relative_to(EXAMPLES).parts[0] for p in sources} >= {"se3", "pid", "ukf"}  # every example folder
+    used = {str(p.relative_to(EXAMPLES)): _quadtrack_imports(p) for p in sources}
+    undocumented = {name: sorted(m - set(PUBLIC_MODULES)) for name, m in used.items() if m - set(PUBLIC_MODULES)}
+    assert not undocumented, f"the examples import modules outside quadtrack.contracts.PUBLIC_MODULES: {undocumented}"
+    assert {"quadtrack.contracts", "quadtrack.control.saturation"} <= set().union(*used.values())  # the walk saw them
+    # and the README's API table lists exactly those modules
+    readme = (EXAMPLES.parent / "README.md").read_text().split("### The documented API")[1].split("\n#")[0]
+    assert set(re.findall(r"^\| `(quadtrack[.\w]*)` \|", readme, re.MULTILINE)) == set(PUBLIC_MODULES)
+
+
+def test_the_documented_modules_import_numpy_and_the_contracts_only() -> None:
+    code = (
+        "import sys; import " + ", ".join(PUBLIC_MODULES) + "; "
+        "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in ('quadtrack', 'scipy', 'mujoco', "
+        "'pydantic', 'filterpy', 'osqp', 'rerun'))))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=EXAMPLES)
+    assert set(done.stdout.split()) == {"quadtrack", "quadtrack.control", *PUBLIC_MODULES}
+
+
 def test_the_wrench_limiter_keeps_every_rotor_within_its_limits() -> None:
     af = _context().airframe
     limiter = WrenchLimiter(af)
@@ -155,6 +196,7 @@ def test_the_ukf_takes_a_run_of_refused_frames_for_a_maneuver() -> None:
     assert estimate is not None and abs(float(estimate.x[YAW_RATE]) - 2.0) < 0.3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("override", "target_m"),
     [("controller.kind=se3", 0.05), ("controller.kind=pid", 0.10), ("estimator.kind=ukf", 0.05)],

@@ -166,6 +166,7 @@ def _advance_step_by_step(plant) -> None:
     plant._quad = None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suite", ["paper", "real"])
 def test_physics_in_blocks_is_the_physics_step_by_step(suite: str) -> None:
     """MuJoCo called once per control period (once per state sample in a realistic world) and the car's body

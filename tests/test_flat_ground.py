@@ -18,6 +18,7 @@ from quadtrack.scenario import load_scenario
 from tests.synthetic import CONTROL_DT, CONTROL_PER_CAMERA, circle, run
 
 
+@pytest.mark.slow
 def test_the_truths_height_stays_zero_on_a_long_noisy_drive() -> None:
     """A random drive of 10 min at a process noise 100 times the default: x, y, yaw and v take its noise, z
     never leaves 0 (at every control period)."""
@@ -50,6 +51,7 @@ def test_process_noise_leaves_the_cars_height_alone() -> None:
     np.testing.assert_allclose(np.diag(drifting), [1.1e-5, 1.1e-5, 1e-5, 1e-6, 1e-6])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("kind", "seeds"), [("paper", 8), ("imm", 3)])
 def test_the_estimated_height_is_the_frames_average(kind: str, seeds: int) -> None:
     """A 2 m/s circle seen at 10 Hz with 1 cm of camera noise: after k frames the estimator's height variance is

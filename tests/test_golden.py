@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -38,7 +39,13 @@ def test_the_record_covers_every_scenario_of_its_suites() -> None:
     assert files == set(GOLDEN), "remake tests/data/golden.json: the suites' files changed"
 
 
+# CI runs the first gate's bench beside the tests and compares its first trials with the record's metrics
+# (``benchmarks/make_golden.py --check-results``, after it): these runs would be the same runs again
+FROM_BENCH = os.environ.get("QUADTRACK_GOLDEN") == "bench"
+
+
 @pytest.mark.slow
+@pytest.mark.skipif(FROM_BENCH, reason="QUADTRACK_GOLDEN=bench: the CI gate's first trials are compared instead")
 @pytest.mark.parametrize("name", sorted(GOLDEN))
 def test_run_equals_its_record(name: str) -> None:
     if "/vision/" in name and not VISION:

@@ -105,6 +105,7 @@ def _braking(friction: float) -> tuple[float, float]:
     return along, world.payload_above_pad()
 
 
+@pytest.mark.slow
 def test_the_payload_rides_on_friction_and_slides_off_under_hard_braking_when_it_is_low() -> None:
     along, below = _braking(0.2)  # 6 m/s^2 needs a friction of 0.61: it slides forward, off the pad's front edge
     assert along > 0.25 and below < -0.05
@@ -160,6 +161,7 @@ SHORT = [
 ]
 
 
+@pytest.mark.slow
 def test_a_short_grasp_succeeds_and_the_disturbance_estimate_takes_the_payload_weight(tmp_path: Path) -> None:
     from quadtrack.recording import RerunRecorder
 
@@ -202,6 +204,7 @@ class _LetsGo:
         return command, log
 
 
+@pytest.mark.slow
 def test_the_metrics_judge_a_payload_let_go_in_flight_as_dropped() -> None:
     from quadtrack.loop import run
 
@@ -215,11 +218,12 @@ def test_the_metrics_judge_a_payload_let_go_in_flight_as_dropped() -> None:
     assert not trace.view("gripped")[-1]
 
 
+@pytest.mark.slow
 def test_the_run_summary_says_how_the_grasp_went() -> None:
     from quadtrack.cli import summary
     from quadtrack.metrics import Metrics
 
-    m = Metrics.failed("grasp-x", 0, "r", 1.0).to_dict()
+    m = Metrics.failed("grasp-x", 0, "r", 1.0).to_dict() | {"status": "ok", "reason": None}  # a run that ended
     m["grasp"] = {"success": True, "attempts": 2, "grasp_time_s": 10.12, "relative_speed_mps": 0.12,
                   "position_error_m": 0.0103, "lifted_m": 0.6, "held_s": 9.56, "reason": None}  # fmt: skip
     assert "  grasp       held; closed at 10.12 s, 1.0 cm off centre, 0.12 m/s relative, lifted 0.60 m above the " \

@@ -44,6 +44,7 @@ def _hover(env: TrackEnv) -> np.ndarray:
     return (2 * (af.weight_n / 4 - af.thrust_min_n) / (af.thrust_max_n - af.thrust_min_n) - 1).astype(np.float32)
 
 
+@pytest.mark.slow
 def test_flown_by_quadtracks_autopilot_it_gives_exactly_quadtrack_runs_metrics(tmp_path) -> None:
     """quadtrack's own autopilot as the policy (``command`` mode: it passes its (Command, StepLog)), seed 3: the
     metrics are ``quadtrack run``'s to the last bit but the clocks; the ``estimate`` observation is the
@@ -78,6 +79,7 @@ def test_flown_by_quadtracks_autopilot_it_gives_exactly_quadtrack_runs_metrics(t
         env.step((command, log))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("observation", "action"), [("sensors", "thrusts"), ("estimate", "ctbr")])
 def test_check_env_passes(observation: str, action: str) -> None:
     """Gymnasium's checker, with no warning but the unbounded observations' (and the ctbr rates in rad/s)."""
@@ -90,6 +92,7 @@ def test_check_env_passes(observation: str, action: str) -> None:
     env.close()
 
 
+@pytest.mark.slow
 def test_the_module_prefixed_id_makes_it_without_importing_quadtrack_first() -> None:
     code = (
         "import sys, gymnasium as gym\n"
@@ -101,6 +104,7 @@ def test_the_module_prefixed_id_makes_it_without_importing_quadtrack_first() -> 
     assert out.stdout.split("\n")[0] == "(21,) (4,) TrackEnv"
 
 
+@pytest.mark.slow
 def test_quadtrack_imports_without_gymnasium_and_only_gym_env_imports_it() -> None:
     code = (
         "import sys\n"
@@ -165,6 +169,7 @@ def test_sensors_observation_and_the_reward() -> None:
     assert info["tracking_error_m"] == pytest.approx(-rewards[-1] - 2.0 * effort[-1])
 
 
+@pytest.mark.slow
 def test_seeded_resets_reproduce_and_unseeded_resets_go_on_from_the_scenarios_seed() -> None:
     env = TrackEnv(PAPER, ["duration_s=1"])
     action = _hover(env)
@@ -184,6 +189,7 @@ def test_seeded_resets_reproduce_and_unseeded_resets_go_on_from_the_scenarios_se
     assert env.metrics()["status"] == "interrupted" and env.metrics()["seed"] == 6  # reset before its end
 
 
+@pytest.mark.slow
 def test_a_crash_terminates_with_the_penalty_and_a_bad_action_ends_in_error(tmp_path) -> None:
     env = TrackEnv(PAPER, SHORT, crash_penalty=1000.0, rrd=tmp_path / "ep{episode}-seed{seed}.rrd")
     env.reset()
@@ -240,6 +246,7 @@ def test_rate_torque_is_the_inertia_times_the_gained_error_plus_the_gyroscopic_t
     )
 
 
+@pytest.mark.slow
 def test_the_readmes_example_runs(capsys) -> None:
     readme = (ROOT / "README.md").read_text()
     section = readme[readme.index("## Gymnasium environment") :]

@@ -118,6 +118,7 @@ def test_a_quad_standing_on_a_turning_braking_car_stays_put() -> None:
     assert abs(float(quad.position_m[2]) - TOUCH) < 0.005
 
 
+@pytest.mark.slow
 def test_a_landing_on_the_car_at_14_mps() -> None:
     scenario = load_scenario(SCENARIOS / "landing" / "straight_14.yaml")
     trace, outcome = build(scenario).run()
@@ -134,6 +135,7 @@ def test_a_landing_on_the_car_at_14_mps() -> None:
     assert m["tracking"]["pos_rmse_steady_m"] < 0.10 and m["tracking"]["pos_err_final_m"] < 0.10
 
 
+@pytest.mark.slow
 def test_tracking_runs_have_no_landing_section_and_keep_their_phase() -> None:
     scenario = load_scenario(SCENARIOS / "paper" / "straight_1.25.yaml", ["duration_s=3.0"])
     trace, outcome = build(scenario).run()
@@ -239,6 +241,7 @@ def short_landing(tmp_path_factory):
     return scenario, trace, outcome, rrd, body_off_truth
 
 
+@pytest.mark.slow
 def test_a_landed_quad_stands_on_its_feet(short_landing) -> None:
     """On the pad it rests on at least three feet, not rocking from one to two: the car's body carries no jump of
     the truth's random walk to it (1-2 feet for 90 % of the landed time when it did)."""
@@ -262,6 +265,7 @@ def _views(container) -> list:
     return found
 
 
+@pytest.mark.slow
 def test_a_landing_recording_plots_tracking_while_it_tracks_and_the_pad_after(short_landing) -> None:
     """The tracking error is plotted up to the landing's start (the metrics' tracking part), the steady-half
     panel shows that part's second half, the feet on the pad have an axis of their own, and the events give the
@@ -310,6 +314,7 @@ def test_a_landing_recording_plots_tracking_while_it_tracks_and_the_pad_after(sh
     assert not [v for v in views.values() if str(v.origin) in ("/plots/landing", "/plots")]  # no shared axis
 
 
+@pytest.mark.slow
 def test_the_bench_s_error_curve_of_a_landing_run_stops_where_the_landing_begins() -> None:
     """Fig. 3 shows what the metrics count: the tracking part. After start_s the quad heads for the pad, 1 m
     below the tracking offset, which is no tracking error (the curve climbed to 64 cm)."""

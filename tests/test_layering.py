@@ -25,6 +25,7 @@ def _imports_in_a_fresh_interpreter(modules: list[str], roots: tuple[str, ...] =
     return {m for m in out.stdout.strip().split(",") if m}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("folder", ["estimation", "control"])
 def test_pure_packages_and_the_autopilot_never_import_mujoco_or_rerun(folder: str) -> None:
     modules = sorted(f"quadtrack.{folder}.{p.stem}" for p in (ROOT / folder).glob("*.py") if p.stem != "__init__")
@@ -36,6 +37,7 @@ def test_the_contracts_import_nothing_of_quadtrack_nor_mujoco_nor_rerun() -> Non
     assert _imports_in_a_fresh_interpreter(["quadtrack.contracts"], EVERYTHING) == {"quadtrack", "quadtrack.contracts"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("module", ["plant", "camera", "sensing", "world", "car", "aero", "noise"])
 def test_the_plant_and_its_sensors_import_nothing_of_the_autopilot_s_packages(module: str) -> None:
     """The plant owns the truth; what the autopilot's parts compute (quadtrack.control, quadtrack.estimation)
@@ -45,6 +47,7 @@ def test_the_plant_and_its_sensors_import_nothing_of_the_autopilot_s_packages(mo
     assert not {m for m in loaded if m.startswith(("quadtrack.control", "quadtrack.estimation"))}
 
 
+@pytest.mark.slow
 def test_loading_a_scenario_does_not_import_mujoco() -> None:
     assert _imports_in_a_fresh_interpreter(["quadtrack.scenario", "quadtrack.metrics"]) == set()
 

@@ -75,6 +75,7 @@ PD = [  # no algorithm block: the compare's directory names the combination
 ]
 
 
+@pytest.mark.slow
 def test_the_table_from_a_compares_results_has_these_exact_numbers(tmp_path: Path, capsys) -> None:
     out = tmp_path / "board"
     write_results(out / "mpc" / "results.jsonl", MPC)
@@ -137,6 +138,7 @@ def test_a_combination_without_runs_and_results_options_are_refused(tmp_path: Pa
 
 
 # -- a tiny real compare ---------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_compare_runs_each_combination_into_its_own_directory_and_the_table_again_from_them(
     tmp_path: Path, capsys
 ) -> None:
@@ -158,6 +160,8 @@ def test_a_compare_runs_each_combination_into_its_own_directory_and_the_table_ag
         assert len(lines) == 1 and lines[0]["status"] == "ok"
         assert run_label(lines[0], label) == label
         assert (out / label / "summary.md").is_file() and (out / label / "fig3_tracking_error.png").is_file()
+        assert f"Combination {label}: 1 run, " in (out / label / "summary.md").read_text()
+        assert lines[0]["suite"] == "paper"
     paper_line = json.loads((out / "paper" / "results.jsonl").read_text())
     assert "estimator.kind=paper" in paper_line["overrides"]
     rows = read_csv(out / "leaderboard.csv")
@@ -168,7 +172,7 @@ def test_a_compare_runs_each_combination_into_its_own_directory_and_the_table_ag
     assert float(rows[0]["steady_rmse_cm_mean"]) == pytest.approx(
         100 * json.loads((out / "default" / "results.jsonl").read_text())["tracking"]["pos_rmse_steady_m"]
     )
-    assert (out / "leaderboard.md").read_text() in captured.out
+    assert (out / "leaderboard.md").read_text() in captured.out and (out / "leaderboard.png").is_file()
     # the table again from the results, nothing run: the same numbers; the gate the same verdict
     before = (out / "leaderboard.csv").read_text()
     (out / "leaderboard.csv").unlink()
@@ -219,6 +223,7 @@ def test_an_export_path_is_checked_before_anything_runs(tmp_path: Path, capsys) 
 
 
 # -- the gate: each combination by its own thresholds --------------------------------------------------------------
+@pytest.mark.slow
 def test_the_baseline_holds_each_combinations_row_and_keeps_scenarios_for_the_default(tmp_path: Path, capsys) -> None:
     out = tmp_path / "board"
     write_results(out / "mpc" / "results.jsonl", MPC)
@@ -333,6 +338,7 @@ def test_a_bench_clears_only_the_combination_directories_its_compare_wrote(tmp_p
     assert sorted(p.name for p in out.iterdir()) == [".quadtrack-bench", "b"]
 
 
+@pytest.mark.slow
 def test_a_bench_of_another_combination_writes_to_its_own_default_directory(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     short = ["--set", "duration_s=1", "--trials", "1", "--jobs", "1"]
@@ -341,3 +347,142 @@ def test_a_bench_of_another_combination_writes_to_its_own_default_directory(tmp_
     assert not (tmp_path / "bench" / "results.jsonl").exists()
     assert main(["bench", str(PAPER), *short]) == 0  # the default's bench, beside it: neither overwrites the other
     assert (tmp_path / "bench" / "results.jsonl").is_file() and (tmp_path / "bench" / "paper" / "summary.md").is_file()
+
+
+# -- issue 33: suites are folders, overlapping results count once, figures name their combination -----------------
+@pytest.mark.slow
+def test_a_bench_writes_each_runs_suite_as_its_folder_and_the_table_keeps_folders_apart(tmp_path: Path, capsys) -> None:
+    """Two folders of scenarios named alike (``hidden-*``) are two suites: each line carries its folder; a line
+    without ``suite`` (an older bench's) falls back to the name's prefix."""
+    text = PAPER.read_text()
+    for folder in ("north", "south"):
+        (tmp_path / "suites" / folder).mkdir(parents=True)
+        (tmp_path / "suites" / folder / "s.yaml").write_text(text.replace("paper-straight-1.25", f"hidden-{folder}"))
+    out = tmp_path / "b"
+    short = ["--set", "duration_s=0.5", "--trials", "1", "--jobs", "1", "--out", str(out)]
+    assert main(["bench", str(tmp_path / "suites"), *short]) == 0
+    lines = [json.loads(s) for s in (out / "results.jsonl").read_text().splitlines()]
+    assert [(m["scenario"], m["suite"]) for m in lines] == [("hidden-north", "north"), ("hidden-south", "south")]
+    assert list(lines[0])[:4] == ["schema_version", "scenario", "seed", "suite"]
+    cmp = compare_file(tmp_path / "cmp.yaml", "combinations:\n  default: []\n")
+    capsys.readouterr()
+    assert main(["bench", "--compare", str(cmp), "--results", str(out)]) == 0
+    rows = read_csv(out / "leaderboard.csv")
+    assert [(r["suite"], r["runs"]) for r in rows] == [("north", "1"), ("south", "1")]
+    old = write_results(tmp_path / "old.jsonl", [{k: v for k, v in m.items() if k != "suite"} for m in lines])
+    assert main(["bench", "--compare", str(cmp), "--results", str(old), "--out", str(tmp_path / "o")]) == 0
+    assert [(r["suite"], r["runs"]) for r in read_csv(tmp_path / "o" / "leaderboard.csv")] == [("hidden", "2")]
+    columns, rows_ = export_table([(run_label(m), m) for m in lines])
+    assert columns[:4] == ["combination", "suite", "schema_version", "scenario"] and columns.count("suite") == 1
+    assert [r["suite"] for r in rows_] == ["north", "south"]
+
+
+@pytest.mark.slow
+def test_overlapping_results_count_each_run_once_and_say_so(tmp_path: Path, capsys) -> None:
+    """The same combination's runs in two directories (seeds 0-1 in both, 2 in one): 3 runs, not 5, and a note
+    naming the file they were first read from."""
+    a = write_results(tmp_path / "a" / "results.jsonl", [record("paper-x", s, 0.01 * (s + 1), 0.05) for s in (0, 1)])
+    b = write_results(tmp_path / "b" / "results.jsonl", [record("paper-x", s, 0.5, 0.9) for s in (0, 1, 2)])
+    cmp = compare_file(tmp_path / "cmp.yaml", "combinations:\n  default: []\n")
+    assert main(["bench", "--compare", str(cmp), "--results", str(a), str(b), "--out", str(tmp_path / "o")]) == 0
+    captured = capsys.readouterr()
+    assert f"{b}: 2 runs (combination, scenario and seed) already read from {a}, counted once" in captured.err
+    assert f"{b}: 1 run of 1 scenario" in captured.out
+    (row,) = read_csv(tmp_path / "o" / "leaderboard.csv")
+    assert row["runs"] == "3"  # seeds 0 and 1 from a (the first read), 2 from b
+    assert float(row["steady_rmse_cm_mean"]) == pytest.approx((1.0 + 2.0 + 50.0) / 3)
+    # another combination's runs of the same scenario and seed are other runs
+    other = write_results(tmp_path / "c.jsonl", [record("paper-x", 0, 0.01, 0.05, label="pd")])
+    cmp2 = compare_file(tmp_path / "cmp2.yaml", "combinations:\n  default: []\n  pd: [estimator.kind=paper]\n")
+    assert main(["bench", "--compare", str(cmp2), "--results", str(a), str(other), "--out", str(tmp_path / "p")]) == 0
+    assert [r["runs"] for r in read_csv(tmp_path / "p" / "leaderboard.csv")] == ["2", "1"]
+
+
+def test_the_leaderboard_figure_draws_each_cells_runs_side_by_side(tmp_path: Path, monkeypatch, capsys) -> None:
+    """``OUT/leaderboard.png`` beside the table, drawn from each (suite, combination)'s steady RMSEs in cm, in the
+    table's order, and linked from the markdown; none when no run has a steady RMSE."""
+    import quadtrack.figures as figures
+
+    drawn: list[tuple] = []
+    real = figures.leaderboard_figure
+
+    def spy(path: Path, suites, combinations, rmse_cm) -> None:
+        drawn.append((list(suites), list(combinations), {k: list(v) for k, v in rmse_cm.items()}))
+        real(path, suites, combinations, rmse_cm)
+
+    monkeypatch.setattr(figures, "leaderboard_figure", spy)
+    out = tmp_path / "board"
+    write_results(out / "mpc" / "results.jsonl", MPC)
+    write_results(out / "pd" / "results.jsonl", PD)
+    (out / COMPARE_MARKER).write_text("mpc\npd\n")
+    assert main(["bench", "--compare", str(compare_file(tmp_path / "cmp.yaml")), "--results", str(out)]) == 0
+    assert (out / "leaderboard.png").stat().st_size > 10_000
+    assert "![Steady RMSE per suite and combination](leaderboard.png)" in (out / "leaderboard.md").read_text()
+    ((suites, labels, values),) = drawn
+    assert suites == ["paper", "hard"] and labels == ["mpc", "pd"]
+    assert values[("paper", "mpc")] == pytest.approx([1.0, 2.0]) and values[("hard", "mpc")] == pytest.approx([4.0])
+    assert values[("paper", "pd")] == pytest.approx([3.0, 5.0]) and values[("hard", "pd")] == []
+    nothing = [record("paper-x", 0, None, None, label="mpc")]
+    write_results(out / "mpc" / "results.jsonl", nothing)
+    write_results(out / "pd" / "results.jsonl", [dict(m, algorithm={"label": "pd"}) for m in nothing])
+    assert main(["bench", "--compare", str(tmp_path / "cmp.yaml"), "--results", str(out)]) == 0
+    assert not (out / "leaderboard.png").exists() and len(drawn) == 1
+
+
+def saved_texts(monkeypatch) -> list[list[str]]:
+    """Every figure saved from now on: its titles, legend entries and suptitle."""
+    import matplotlib.figure
+
+    texts: list[list[str]] = []
+
+    def savefig(fig, path, *args, **kwargs) -> None:
+        found = [fig._suptitle.get_text()] if fig._suptitle is not None else []
+        for ax in fig.axes:
+            found.append(ax.get_title())
+            legend = ax.get_legend()
+            found += [t.get_text() for t in legend.get_texts()] if legend is not None else []
+        texts.append(found)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    return texts
+
+
+@pytest.mark.slow
+def test_each_combinations_figures_name_it(tmp_path: Path, monkeypatch) -> None:
+    """Fig. 3's title and (with five scenarios or more, one panel each) its legend name the combination, not
+    "default"; the top views' titles too; without a name given, the runs' labels."""
+    import numpy as np
+
+    from quadtrack.bench import write_figures
+    from quadtrack.report import Collected
+
+    texts = saved_texts(monkeypatch)
+    t = np.linspace(0.0, 2.0, 11)
+    collected = {}
+    for i in range(5):
+        c = Collected()
+        c.metrics = [record(f"paper-s{i}", s, 0.01, 0.02, label="pd") for s in (0, 1)]
+        c.t, c.norms = t, [np.full(11, 0.01), np.full(11, 0.02)]
+        collected[f"paper-s{i}"] = c
+    write_figures(list(collected), collected, tmp_path, 1, "pd")
+    ((*fig3,),) = texts
+    assert fig3[0].startswith("pd: position tracking error") and "pd (2 trials)" in fig3
+    assert not any("default" in text for text in fig3)
+    texts.clear()
+    write_figures(list(collected), collected, tmp_path, 1)  # the runs' own label
+    assert texts[0][0].startswith("pd: position tracking error")
+
+
+@pytest.mark.slow
+def test_a_combinations_summary_states_its_own_run_time_and_what_the_prediction_column_depends_on() -> None:
+    from quadtrack.report import PREDICTION_NOTE, Collected, summary_markdown
+
+    c = Collected()
+    c.metrics = [record("paper-x", s, 0.01, 0.02) for s in (0, 1)]
+    text = summary_markdown(["paper-x"], {"paper-x": c}, 60.0, 2, False, own=7.25, combination="pd")
+    assert "Combination pd: 2 runs, 7.2 s of run time (its runs' seconds added up); the whole compare took 60.0 s" in (
+        text
+    )
+    assert PREDICTION_NOTE in text and "horizon" in PREDICTION_NOTE
+    plain = summary_markdown(["paper-x"], {"paper-x": c}, 60.0, 2, False)
+    assert "2 runs in 60.0 s wall with 2 jobs" in plain and PREDICTION_NOTE in plain

@@ -33,6 +33,7 @@ def five_second_run(tmp_path_factory):
     return code, rrd, json.loads(metrics.read_text())
 
 
+@pytest.mark.slow
 def test_five_second_run_converges(five_second_run) -> None:
     code, _, metrics = five_second_run
     assert code == 0 and metrics["status"] == "ok" and metrics["reason"] is None
@@ -41,6 +42,7 @@ def test_five_second_run_converges(five_second_run) -> None:
     assert metrics["tracking"]["pos_rmse_m"] > metrics["tracking"]["pos_rmse_steady_m"]  # it started 1.2 m off
 
 
+@pytest.mark.slow
 def test_metrics_json_is_exactly_the_contract(five_second_run) -> None:
     _, _, m = five_second_run
     Metrics.model_validate(m)  # every field of the right type, no unknown key
@@ -52,7 +54,8 @@ def test_metrics_json_is_exactly_the_contract(five_second_run) -> None:
         "estimator", "predictor", "controller", "autopilot"
     }  # fmt: skip
     assert m["algorithm"]["parts"]["controller"] == {
-        "kind": "lmpc", "target": "quadtrack.builtins:lmpc", "package": "quadtrack", "version": __version__
+        "kind": "lmpc", "target": "quadtrack.builtins:lmpc", "package": "quadtrack", "version": __version__,
+        "sha256": None, "params": {},  # a registered plugin: no file hash; the scenario's params, as given
     }  # fmt: skip
     assert set(m["stages_s"]) == set(STAGES)
     assert m["scenario"] == "paper-straight-1.25" and m["seed"] == 0
@@ -66,6 +69,7 @@ def test_metrics_json_is_exactly_the_contract(five_second_run) -> None:
     assert 0 < m["prediction"]["pos_rmse_horizon_m"] < 0.3
 
 
+@pytest.mark.slow
 def test_recording_reads_back(five_second_run) -> None:
     """The streamed recording holds the scene, the layout, and every entity the blueprint shows, in chunks of at
     most BLOCK_ROWS rows."""
@@ -97,13 +101,15 @@ def test_recording_reads_back(five_second_run) -> None:
         timelines.setdefault(chunk.entity_path, set()).update(chunk.timeline_names)
     assert rows["/world/quad"] == 250 and rows["/plots/tracking_error/norm"] == 250
     assert rows["/world/trail/quad"] == 250  # one point per step: the trail is a time range of points
-    assert rows["/world/plan/quad"] == 250 and chunks["/world/plan/quad"] == 4  # 68 paths a chunk
+    # 68 paths a chunk; more chunks when the run took over a second (rows go out at least every second)
+    assert rows["/world/plan/quad"] == 250 and chunks["/world/plan/quad"] >= 4
     assert timelines["/world/quad"] == {"sim_time", "step"}
     assert rows["/world/camera/measurements"] == 50
     assert rows["/world/estimate"] == 250  # the first frame arrives at t = 0
     assert rows["/plots/prediction_error/horizon"] == 250 - 30  # from the first prediction's horizon on
 
 
+@pytest.mark.slow
 def test_set_overrides_a_value(tmp_path: Path) -> None:
     scenario = load_scenario(PAPER, ["car.start.speed_mps=2.5", "camera.noise=4e-4", "car.program.0.until_s=7"])
     assert scenario.car.start.speed_mps == 2.5 and scenario.camera.noise == 4e-4
@@ -136,6 +142,7 @@ def test_run_records_even_when_it_diverges(tmp_path: Path) -> None:
     assert rrd.is_file()
 
 
+@pytest.mark.slow
 def test_loop_deterministic_with_and_without_recording(tmp_path: Path) -> None:
     scenario = load_scenario(PAPER, ["duration_s=2.0"])
     from quadtrack.recording import RerunRecorder

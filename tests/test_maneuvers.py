@@ -18,6 +18,7 @@ from tests import synthetic as syn
 DT = 0.02
 
 
+@pytest.mark.slow
 def test_random_driver_draws_ornstein_uhlenbeck_inputs() -> None:
     """Stationary standard deviations and the correlation time as configured (long drive, 5 sigma bounds)."""
     driver = RandomDriver(yaw_rate_sd_dps=15.0, accel_sd_mps2=1.0, correlation_s=2.0)
@@ -37,6 +38,7 @@ def test_random_drives_differ_by_seed_and_repeat_with_it() -> None:
     assert a == b and a != c
 
 
+@pytest.mark.slow
 def test_random_car_keeps_its_limits() -> None:
     """Speed in [0, max], lateral acceleration within its bound, no turning on the spot while waiting."""
     driver = RandomDriver(yaw_rate_sd_dps=40.0, accel_sd_mps2=3.0, correlation_s=1.0, max_speed_mps=8.0)
@@ -103,6 +105,7 @@ def _stop_and_go() -> CarProgram:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("drive", ["weaving", "stop-and-go"])
 def test_the_default_keeps_real_frames_through_maneuvers(drive: str) -> None:
     """Steps in turn rate and acceleration, no outliers: not one frame lost, the estimate within a few cm."""
@@ -114,6 +117,7 @@ def test_the_default_keeps_real_frames_through_maneuvers(drive: str) -> None:
     assert syn.position_rmse(run) < 0.03
 
 
+@pytest.mark.slow
 def test_reacceptance_keeps_the_frames_a_single_model_would_lose() -> None:
     """One constant-turn-and-acceleration EKF on the weaving drive: each reversal is outside its gate. Without
     re-acceptance the frames are lost and the track restarts again and again; with it the next frame shows the
@@ -126,6 +130,7 @@ def test_reacceptance_keeps_the_frames_a_single_model_would_lose() -> None:
     assert syn.position_rmse(kept) < 0.5 * syn.position_rmse(lost)
 
 
+@pytest.mark.slow
 def test_outliers_are_refused_and_maneuvers_are_not() -> None:
     """10 % of frames 1 m off on the weaving drive: at least 90 % of them refused, no real frame refused."""
     rng = np.random.default_rng(8)

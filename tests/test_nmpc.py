@@ -110,6 +110,7 @@ def _steady(*overrides: str, path=PAPER):
     return compute(trace, outcome, "run", 0)
 
 
+@pytest.mark.slow
 def test_it_flies_the_paper_run_within_the_lmpcs_accuracy() -> None:
     lmpc, nmpc = _steady(), _steady("controller.kind=nmpc")
     assert nmpc.status == "ok" and nmpc.solver.not_solved == 0
@@ -117,6 +118,7 @@ def test_it_flies_the_paper_run_within_the_lmpcs_accuracy() -> None:
     assert nmpc.tracking.pos_rmse_steady_m < 1.1 * lmpc.tracking.pos_rmse_steady_m + 0.001
 
 
+@pytest.mark.slow
 def test_it_tracks_the_09g_turn_with_half_the_lmpcs_error() -> None:
     """10 m/s at 50 deg/s, 42 deg of bank, with the perfect prediction (only the controller tested): the LMPC's
     hover model leaves 4.5 cm of steady error (it banks to its 50 deg limit), the NMPC 2.2 cm (5 trials each,

@@ -63,6 +63,7 @@ def test_without_occluders_the_model_is_the_scenes() -> None:
     assert np.array_equal(*saved)
 
 
+@pytest.mark.slow
 def test_the_rendered_camera_loses_the_marker_under_the_bridge() -> None:
     pytest.importorskip("cv2")
     from quadtrack.factory import build
@@ -109,6 +110,7 @@ def test_a_bad_occluder_is_one_line_naming_its_key() -> None:
         assert "world.occluders" in message and says in message and "\n" not in message
 
 
+@pytest.mark.slow
 def test_the_recording_draws_the_occluders(tmp_path: Path, monkeypatch) -> None:
     """A bridge is in the recording's 3D scene (``world/scene``) where it is in MuJoCo's, drawn as a box of its
     size; a scene without one draws nothing there."""

@@ -23,6 +23,7 @@ from quadtrack.paths import SCENARIOS
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 
 
+@pytest.mark.slow
 def test_an_unwritable_metrics_path_stops_the_run_before_it_starts(tmp_path: Path, capsys) -> None:
     t0 = time.perf_counter()
     assert main(["run", str(PAPER), "--no-rrd", "--metrics", str(tmp_path)]) == 2
@@ -37,6 +38,7 @@ def test_an_unwritable_metrics_path_stops_the_run_before_it_starts(tmp_path: Pat
     assert "must end in .rrd" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_outputs_honour_the_umask(tmp_path: Path) -> None:
     previous = os.umask(0o027)
     try:
@@ -52,6 +54,7 @@ def test_outputs_honour_the_umask(tmp_path: Path) -> None:
         assert f.stat().st_mode & 0o777 == 0o640, f
 
 
+@pytest.mark.slow
 def test_a_modified_scenario_gets_its_own_name_and_records_its_overrides(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     assert main(["run", str(PAPER), "--quiet", "--set", "duration_s=3", "--metrics", "a.json"]) == 0
@@ -63,6 +66,7 @@ def test_a_modified_scenario_gets_its_own_name_and_records_its_overrides(tmp_pat
     assert json.loads((tmp_path / "b.json").read_text())["overrides"] == ["duration_s=3", "car.start.speed_mps=2"]
 
 
+@pytest.mark.slow
 def test_a_run_that_never_tracks_is_not_a_success(tmp_path: Path, capsys) -> None:
     """A 5 deg tilt limit cannot keep up with a 10 m/s car: the quad falls behind, the run ends, it never
     tracked (and it did not crash)."""
@@ -74,6 +78,7 @@ def test_a_run_that_never_tracks_is_not_a_success(tmp_path: Path, capsys) -> Non
     assert "not_tracking" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_bench_clears_what_it_owns_and_refuses_a_foreign_directory(tmp_path: Path, capsys) -> None:
     out = tmp_path / "bench"
     args = ["bench", "--trials", "1", "--jobs", "1", "--out", str(out), "--set", "duration_s=3"]
@@ -93,6 +98,7 @@ def test_a_bench_clears_what_it_owns_and_refuses_a_foreign_directory(tmp_path: P
     assert (foreign / "notes.txt").read_text() == "keep me"
 
 
+@pytest.mark.slow
 def test_render_renders_the_time_asked_for(tmp_path: Path, capsys) -> None:
     out = tmp_path / "f.png"
     assert main(["render", str(PAPER), "--time", "8.5", "--out", str(out)]) == 0
@@ -118,6 +124,7 @@ def test_errors_list_every_problem_in_words(tmp_path: Path, capsys) -> None:
     assert main(["check", str(SCENARIOS / "paper")]) == 0  # directories too, as bench takes them
 
 
+@pytest.mark.slow
 def test_sigterm_stops_a_run_like_ctrl_c(tmp_path: Path) -> None:
     """SIGTERM (``timeout``, CI cancellation, ``kill``) keeps the outputs, also in a process that ignores SIGINT
     (a shell's background job)."""
@@ -142,6 +149,7 @@ def test_sigterm_stops_a_run_like_ctrl_c(tmp_path: Path) -> None:
         assert subprocess.run(["rerun", "rrd", "verify", str(rrd)], capture_output=True).returncode == 0
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # a killed writer never wrote one: expected
 def test_a_killed_run_keeps_what_it_streamed(tmp_path: Path) -> None:
     """SIGKILL gives no chance to finish: the recording streamed so far is there, under its partial name."""
@@ -164,6 +172,7 @@ def test_a_killed_run_keeps_what_it_streamed(tmp_path: Path) -> None:
     assert rows >= 1024  # at least one streamed block of the run
 
 
+@pytest.mark.slow
 def test_view_without_a_display_and_the_web_viewer(tmp_path: Path, capsys, monkeypatch) -> None:
     rrd = tmp_path / "v.rrd"
     assert main(["run", str(PAPER), "--quiet", "--set", "duration_s=3", "--rrd", str(rrd)]) == 0
@@ -191,6 +200,7 @@ def test_view_without_a_display_and_the_web_viewer(tmp_path: Path, capsys, monke
     assert "rerun" not in subprocess.run(["ss", "-ltnp"], capture_output=True, text=True).stdout
 
 
+@pytest.mark.slow
 def test_figures_small_multiples_and_the_worst_trial(tmp_path: Path) -> None:
     from quadtrack.figures import ErrorCurves, tracking_error_figure
 

@@ -5,6 +5,7 @@ a bench goes on; plugins are honoured in bench worker processes and Ray workers;
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -22,6 +23,7 @@ import yaml
 
 from quadtrack import plugins
 from quadtrack.cli import main, run_name
+from quadtrack.errors import ConfigError
 from quadtrack.factory import build
 from quadtrack.metrics import scenario_metrics
 from quadtrack.scenario import load_scenario
@@ -296,25 +298,30 @@ def test_an_entry_point_flies_and_its_run_says_what_produced_it(tmp_package: Tmp
     algorithm = m["algorithm"]
     assert algorithm["label"] == "tmp-est+tmp-pd"
     assert algorithm["parts"]["controller"] == {"kind": "tmp-pd", "target": f"{MODULE}:PD", "package": DIST,
-                                                "version": "0.1"}  # fmt: skip
+                                                "version": "0.1", "sha256": None, "params": {}}  # fmt: skip
     assert algorithm["parts"]["estimator"]["package"] == DIST
     version = algorithm["quadtrack"]["version"]
-    builtin = {"kind": "model", "target": "quadtrack.builtins:model", "package": "quadtrack", "version": version}
+    builtin = {"kind": "model", "target": "quadtrack.builtins:model", "package": "quadtrack", "version": version,
+               "sha256": None, "params": {}}  # fmt: skip
     assert algorithm["parts"]["predictor"] == builtin
     # a controller that says it optimizes nothing reports no solves (not one per step)
     assert m["solver"] == {"solves": 0, "not_solved": 0, "solve_ms_median": None, "solve_ms_p99": None, "iters_max": 0}
     assert trace.steps == 100 and not trace.view("optimized").any()
 
 
+@pytest.mark.slow
 def test_an_import_path_flies_with_its_params_and_names_its_distribution(tmp_package: TmpPackage) -> None:
     _, m = fly(f"controller.kind={MODULE}:PD", "controller.params.kp=5")
     assert m["status"] in FLEW, m["reason"]
     assert m["algorithm"]["label"] == "PD"  # an import path is labelled by its attribute
+    sha = hashlib.sha256((tmp_package.root / f"{MODULE}.py").read_bytes()).hexdigest()[:16]
     assert m["algorithm"]["parts"]["controller"] == {"kind": f"{MODULE}:PD", "target": f"{MODULE}:PD",
-                                                     "package": DIST, "version": "0.1"}  # fmt: skip
+                                                     "package": DIST, "version": "0.1", "sha256": sha,
+                                                     "params": {"kp": 5}}  # fmt: skip
     assert m["overrides"] == [f"controller.kind={MODULE}:PD", "controller.params.kp=5"]
 
 
+@pytest.mark.slow
 def test_a_plugin_is_given_its_validated_params_or_the_mapping_as_written(tmp_package: TmpPackage) -> None:
     build(load_scenario(PAPER, [f"controller.kind={MODULE}:Echo", "controller.params.kp='5'"]))
     module = sys.modules[MODULE]
@@ -325,6 +332,7 @@ def test_a_plugin_is_given_its_validated_params_or_the_mapping_as_written(tmp_pa
     assert module.SEEN.pop() == {"anything": [1, 2]}
 
 
+@pytest.mark.slow
 def test_an_import_path_outside_any_distribution_has_no_package(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -336,8 +344,25 @@ def test_an_import_path_outside_any_distribution_has_no_package(
     finally:
         sys.modules.pop("qt_loose", None)
     assert m["status"] in FLEW, m["reason"]
+    sha = hashlib.sha256((tmp_path / "qt_loose.py").read_bytes()).hexdigest()[:16]
     assert m["algorithm"]["parts"]["controller"] == {"kind": "qt_loose:PD", "target": "qt_loose:PD",
-                                                     "package": None, "version": None}  # fmt: skip
+                                                     "package": None, "version": None, "sha256": sha,
+                                                     "params": {}}  # fmt: skip
+
+
+def test_a_changed_plugin_file_changes_its_hash(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    module = tmp_path / "qt_hashed.py"
+    module.write_text(PLUGIN_SOURCE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "qt_hashed", raising=False)
+    try:
+        first = plugins.resolve("controller", "qt_hashed:PD").sha256
+        module.write_text(PLUGIN_SOURCE + "\n# tuned\n")
+        second = plugins.resolve("controller", "qt_hashed:PD").sha256
+    finally:
+        sys.modules.pop("qt_hashed", None)
+    assert first is not None and second is not None and first != second
+    assert plugins.resolve("controller", "lmpc").sha256 is None  # a registered plugin: its version says it
 
 
 def test_default_output_names_differ_per_combination(tmp_package: TmpPackage) -> None:
@@ -397,19 +422,74 @@ def test_params_of_a_builtin_are_refused(capsys: pytest.CaptureFixture[str]) -> 
     assert "controller.params.horizon" in err and "takes no params" in err and "section's own keys" in err
 
 
+# -- every plugin is imported at load ------------------------------------------------------------------------------
+# (role, kind, what the one line says besides the field): a name that resolves to nothing, or a plugin that does
+# not import, whatever raises in its module
+LOAD_FAILURES: dict[str, tuple[str, str, str]] = {
+    "missing-module": ("controller", "qt_no_such_modulee:PD", "no module named 'qt_no_such_modulee' on the Python"),
+    "misspelt-module": ("controller", "qt_tmpplugin:PD", f"no module named 'qt_tmpplugin' on the Python path (did you "
+                        f"mean {MODULE}?)"),
+    "missing-attribute": ("controller", f"{MODULE}:Nope", f"{MODULE} has no 'Nope' (its classes: "),
+    "misspelt-attribute": ("controller", f"{MODULE}:PDD", f"{MODULE} has no 'PDD' (did you mean PD? its classes: "),
+    "entry-point-missing-module": ("controller", "tmp-missing", "failed to import: ModuleNotFoundError: No module"),
+    "import-error": ("controller", f"{BROKEN}:PD", "failed to import: ImportError: qt_tmpbroken needs libfoo"),
+    "estimator-import-error": ("estimator", f"{BROKEN}:E", "failed to import: ImportError"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(LOAD_FAILURES))
+def test_a_plugin_that_does_not_resolve_or_import_is_one_line_at_load(
+    tmp_package: TmpPackage, tmp_path: Path, capsys: pytest.CaptureFixture[str], case: str
+) -> None:
+    role, kind, says = LOAD_FAILURES[case]
+    err = one_line_error(capsys, ["run", str(PAPER), "--set", f"{role}.kind={kind}", "--no-rrd"])
+    assert f"{role}.kind: " in err and says in err, err
+    assert not list(tmp_path.rglob("*.rrd")) and not (ROOT / "runs" / f"straight_1.25-{kind}").exists()
+    scenario = yaml.safe_load(PAPER.read_text())
+    scenario[role] = {**scenario.get(role, {}), "kind": kind}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(scenario))
+    err = one_line_error(capsys, ["check", str(tmp_path / "bad.yaml")])
+    assert "bad.yaml" in err and f"{role}.kind: " in err and says in err, err
+
+
+def test_a_bench_with_a_plugin_that_does_not_import_writes_nothing(
+    tmp_package: TmpPackage, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "bench"
+    args = ["bench", str(PAPER), "--trials", "2", "--out", str(out), "--set", f"controller.kind={BROKEN}:PD"]
+    err = one_line_error(capsys, args)
+    assert "failed to import: ImportError" in err and not out.exists()
+
+
+@pytest.mark.slow
+def test_the_quadtrack_command_imports_a_plugin_from_the_current_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "qt_here.py").write_text(PLUGIN_SOURCE)
+    scenario = yaml.safe_load(PAPER.read_text())
+    scenario["controller"] = {"kind": "qt_here:PD"}
+    (tmp_path / "here.yaml").write_text(yaml.safe_dump(scenario))
+    here = str(tmp_path.resolve())
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if os.path.abspath(p or os.curdir) != here])
+    monkeypatch.delitem(sys.modules, "qt_here", raising=False)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match="no module named 'qt_here'"):  # the API searches only sys.path
+        load_scenario(tmp_path / "here.yaml")
+    try:
+        assert main(["check", "here.yaml"]) == 0, capsys.readouterr().err
+    finally:
+        sys.modules.pop("qt_here", None)
+    assert sys.path[0] == here
+
+
 # -- a plugin is untrusted at run time ---------------------------------------------------------------------------
 # (role, kind, params, what the reason says besides the plugin's name)
 FAILURES: dict[str, tuple[str, str, dict[str, Any], str]] = {
-    "controller-missing-module": ("controller", "qt_no_such_module:PD", {}, "failed to import: ModuleNotFoundError"),
-    "controller-entry-point-missing-module": ("controller", "tmp-missing", {}, "failed to import: ModuleNotFoundError"),
-    "controller-import-error": ("controller", f"{BROKEN}:PD", {}, "failed to import: ImportError: qt_tmpbroken needs"),
-    "controller-missing-attribute": ("controller", f"{MODULE}:Nope", {}, "failed to import: AttributeError"),
     "controller-build": ("controller", "tmp-pd", {"fault": "build"}, "failed to build: RuntimeError: no gains"),
     "controller-raise": ("controller", "tmp-pd", {"fault": "raise"}, "raised in control(): ZeroDivisionError"),
     "controller-nan": ("controller", "tmp-pd", {"fault": "nan"}, "its command is not finite: [nan"),
     "controller-inf": ("controller", "tmp-pd", {"fault": "inf"}, "its command is not finite: [inf"),
     "controller-shape": ("controller", "tmp-pd", {"fault": "shape"}, "its command has shape (3,), not (4,)"),
-    "estimator-import-error": ("estimator", f"{BROKEN}:E", {}, "failed to import: ImportError"),
     "estimator-build": ("estimator", "tmp-est", {"fault": "build"}, "failed to build: RuntimeError: no filter"),
     "estimator-raise": ("estimator", "tmp-est", {"fault": "raise"}, "raised in step(): LinAlgError"),
     "estimator-nan": ("estimator", "tmp-est", {"fault": "nan"}, "returned a non-finite estimate"),
@@ -431,6 +511,7 @@ def _sets(role: str, kind: str, params: dict[str, Any]) -> list[str]:
     return [f"{role}.kind={kind}", *(f"{role}.params.{k}={v}" for k, v in params.items())]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(FAILURES))
 def test_a_failing_plugin_ends_its_run_with_an_error_naming_it_and_the_step(tmp_package: TmpPackage, case: str) -> None:
     role, kind, params, says = FAILURES[case]
@@ -473,10 +554,10 @@ def _bench(tmp_path: Path, name: str, *overrides: str, jobs: int = 1) -> list[di
     return sorted(rows, key=lambda r: r["seed"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "case",
-    ["controller-import-error", "controller-build", "controller-raise", "controller-nan", "estimator-nan",
-     "predictor-shape"],
+    ["controller-build", "controller-raise", "controller-nan", "estimator-nan", "predictor-shape"],
 )  # fmt: skip
 def test_a_bench_goes_on_after_a_failing_plugin(
     tmp_package: TmpPackage, tmp_path: Path, capsys: pytest.CaptureFixture[str], case: str
@@ -496,6 +577,7 @@ def test_a_bench_goes_on_after_a_failing_plugin(
 
 
 # -- flight software of one's own --------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_an_autopilot_plugin_flies_the_scenarios_parts(tmp_package: TmpPackage) -> None:
     _, m = fly(f"autopilot.kind={MODULE}:Pilot", "controller.kind=tmp-pd")
     assert m["status"] in FLEW, m["reason"]
@@ -507,11 +589,12 @@ def test_an_autopilot_plugin_flies_the_scenarios_parts(tmp_package: TmpPackage) 
     # the parts it is handed are guarded: a fault in one names that part, not the autopilot
     _, m = fly(f"autopilot.kind={MODULE}:Pilot", "controller.kind=tmp-pd", "controller.params.fault=nan", duration=1.0)
     assert m["status"] == "error" and "the controller plugin 'tmp-pd'" in m["reason"]
-    _, m = fly(f"autopilot.kind={BROKEN}:Pilot", duration=1.0)
-    assert m["status"] == "error" and f"the autopilot plugin '{BROKEN}:Pilot'" in m["reason"]
+    with pytest.raises(ConfigError, match=f"autopilot.kind: the autopilot plugin '{BROKEN}:Pilot' failed to import"):
+        load_scenario(PAPER, [f"autopilot.kind={BROKEN}:Pilot"])  # at load, before anything flies
 
 
 # -- in other processes ----------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_bench_honours_plugins_in_worker_processes(
     tmp_package: TmpPackage, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -523,6 +606,7 @@ def test_a_bench_honours_plugins_in_worker_processes(
         assert row["solver"]["solves"] == 0
 
 
+@pytest.mark.slow
 def test_a_sweep_honours_plugins_in_ray_workers(tmp_package: TmpPackage, tmp_path: Path) -> None:
     pytest.importorskip("ray")
     spec = tmp_path / "spec.yaml"
@@ -559,6 +643,7 @@ def readme_plugin() -> str:
     return block.group(1)
 
 
+@pytest.mark.slow
 def test_the_readme_plugin_is_short_and_flies_the_paper_scenario(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -143,6 +143,7 @@ def _paper_run(solver: str):
     return compute(trace, outcome, "paper", 0)
 
 
+@pytest.mark.slow
 def test_the_three_solvers_track_the_paper_run_alike() -> None:
     """``mpc.solver`` changes the solver, not the tracking: the paper's 1.25 m/s run (its first 10 s) has the same
     steady RMSE within 1 mm for every installed solver, every solve solved."""
@@ -188,6 +189,7 @@ def test_an_unknown_solver_names_the_choices() -> None:
     assert err.value.problems == [("mpc.solver", "must be one of osqp, daqp or proxqp, got 'cvxpy'")]
 
 
+@pytest.mark.slow
 def test_the_optional_solvers_are_imported_only_when_chosen() -> None:
     code = (
         "import sys\n"

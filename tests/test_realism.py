@@ -130,6 +130,7 @@ def test_gust_steps_are_the_exact_discretization_of_the_forming_filters() -> Non
         assert out @ DRYDEN_STATIONARY @ out == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 def test_gusts_have_dryden_spectra_in_the_mean_wind_axes() -> None:
     """A long seeded series at V = 3 m/s (a 3 m/s mean wind along world y, the quad at rest) and h = 2 m: each
     axis's Welch PSD, averaged over ten log bands of 0.1-1 Hz, within 20 % of the analytic Dryden spectrum of
@@ -154,6 +155,7 @@ def test_gusts_have_dryden_spectra_in_the_mean_wind_axes() -> None:
             assert np.max(np.abs(off - 1.0)) > 0.3
 
 
+@pytest.mark.slow
 def test_first_order_gusts_keep_their_name_and_spread() -> None:
     """``gust_model: first_order``: a first-order Gauss-Markov process per axis, the configured spread, and the
     vertical correlation exp(-tau V / L_w) at 1 m/s (the floor of V) in still air."""
@@ -165,6 +167,7 @@ def test_first_order_gusts_keep_their_name_and_spread() -> None:
     assert rho == pytest.approx(math.exp(-0.5 / dryden_length_scales(2.0)[2]), abs=0.05)
 
 
+@pytest.mark.slow
 def test_the_state_estimate_has_the_configured_errors_and_delay() -> None:
     config = SensingConfig(latency_s=0.01, position_sd_m=0.005, position_drift_sd_m=0.05, drift_correlation_s=10.0)
     sensor = StateSensor(config, np.random.default_rng(4))
@@ -222,6 +225,7 @@ PUSHES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("overrides", "expected"), PUSHES)
 def test_observer_finds_the_applied_push(overrides: list[str], expected: list[float]) -> None:
     """The quad holds position over a parked car; the disturbance estimate converges to the push, within 10 %."""
@@ -232,6 +236,7 @@ def test_observer_finds_the_applied_push(overrides: list[str], expected: list[fl
     np.testing.assert_allclose(d, expected, atol=0.1 * np.max(np.abs(expected)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("offset_free", [True, False])
 def test_offset_free_cancels_a_heavier_airframe(offset_free: bool) -> None:
     overrides = ["quad.model_error={mass: 0.2}", f"mpc.offset_free={str(offset_free).lower()}", "duration_s=10"]
@@ -299,6 +304,7 @@ def test_estimator_is_told_the_quads_drift_moves_the_car_it_sees() -> None:
     assert world.estimator_config().measurement_noise == world.camera.noise
 
 
+@pytest.mark.slow
 def test_the_car_estimate_is_consistent_in_the_quads_own_frame() -> None:
     """In the realistic world the estimate is the car where the quad's own drifting state places it: against
     that (the true car plus the quad's own position error) its steady NEES is near the 3 of a consistent
@@ -314,3 +320,22 @@ def test_the_car_estimate_is_consistent_in_the_quads_own_frame() -> None:
     assert float(np.mean(nees)) < 6.0  # 13 when the drift's motion is not in the process noise
     error = np.linalg.norm(est - car, axis=1)
     assert np.sqrt(np.mean(error**2)) == pytest.approx(np.sqrt(np.mean(np.sum(own_error**2, axis=1))), rel=0.2)
+
+
+@pytest.mark.slow
+def test_the_estimate_is_consistent_in_the_quads_own_frame_not_the_worlds() -> None:
+    """In the realistic world the car is estimated where the quad's drifting state places it: its NEES against the
+    world truth counts the quad's drift, its NEES in the quad's own frame (``pos_nees_steady_own``, the truth moved
+    by the state sensor's drift, a trace column) is about the 3 of a consistent 3-dof estimate."""
+    from quadtrack.metrics import scenario_metrics
+
+    scenario = load_scenario(SCENARIOS / "real" / "straight_1.25.yaml")
+    trace, outcome = build(scenario).run()
+    drift = trace.view("sensors.state.drift_m")
+    assert np.all(np.isfinite(drift)) and 0.01 < float(np.sqrt(np.mean(drift**2))) < 0.2  # 5 cm per axis stated
+    est = scenario_metrics(scenario, trace, outcome, scenario.label, scenario.seed).to_dict()["estimation"]
+    assert est["pos_nees_steady"] > 20.0
+    assert 1.5 < est["pos_nees_steady_own"] < 5.0
+    ideal = load_scenario(PAPER, ["duration_s=2"])
+    trace, outcome = build(ideal).run()
+    assert scenario_metrics(ideal, trace, outcome, "x", 0).to_dict()["estimation"]["pos_nees_steady_own"] is None

@@ -71,6 +71,7 @@ def _per_time(rrd: Path) -> dict[str, dict[float, dict[str, list]]]:
     return out
 
 
+@pytest.mark.slow
 def test_a_rendered_run_records_each_picture_with_the_marker_its_axes_and_the_predicted_car(rendered_rrd) -> None:
     logged = _per_time(rendered_rrd)
     pictures = logged[CAMERA]
@@ -111,6 +112,7 @@ def test_a_rendered_run_records_each_picture_with_the_marker_its_axes_and_the_pr
     assert np.median(near) < 10.0, near
 
 
+@pytest.mark.slow
 def test_a_rendered_runs_layout_shows_the_camera_in_2d(rendered_rrd) -> None:
     reader = RrdReader(rendered_rrd)
     views = []

@@ -23,7 +23,7 @@ from quadtrack.control.mpc import QPResult
 from quadtrack.errors import ConfigError
 from quadtrack.factory import build
 from quadtrack.geometry import rpy_to_quat
-from quadtrack.metrics import compute, tracking_error, write_atomic
+from quadtrack.metrics import compute, scenario_metrics, tracking_error, write_atomic
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario, validate
 
@@ -203,6 +203,7 @@ junk = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(valid_scenarios)
 def test_valid_scenarios_always_load(data: dict) -> None:
@@ -210,6 +211,7 @@ def test_valid_scenarios_always_load(data: dict) -> None:
     assert scenario.seed == data["seed"] and scenario.name == "generated"
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(valid_scenarios, st.data())
 def test_broken_scenarios_always_give_the_clean_error(data: dict, draw) -> None:
@@ -270,6 +272,7 @@ def test_solver_that_never_converges_keeps_hovering() -> None:
     assert np.linalg.norm(trace.view("quad_pos")[-1] - trace.view("quad_pos")[0]) < 0.05  # hover fallback
 
 
+@pytest.mark.slow
 def test_intermittent_solver_failures_fall_back_to_the_plan() -> None:
     parts = short(["duration_s=8.0"])
     solver = parts.autopilot.controller.mpc._solver  # the LMPC plugin's OSQP, faults injected
@@ -290,6 +293,7 @@ def test_intermittent_solver_failures_fall_back_to_the_plan() -> None:
     assert m["tracking"]["pos_err_final_m"] < 0.05
 
 
+@pytest.mark.slow
 def test_solver_returning_nan_is_never_applied() -> None:
     parts = short(["duration_s=2.0"])
     solver = parts.autopilot.controller.mpc._solver  # the LMPC plugin's OSQP, faults injected
@@ -306,6 +310,7 @@ def test_solver_returning_nan_is_never_applied() -> None:
     assert_thrusts_sane(trace, parts)
 
 
+@pytest.mark.slow
 def test_camera_outage_coasts_and_recovers() -> None:
     parts = short(["duration_s=16.0", "camera.outages=[[8.0, 10.0]]"])
     trace, outcome = parts.run()
@@ -318,11 +323,15 @@ def test_camera_outage_coasts_and_recovers() -> None:
     assert parts.autopilot.estimator.stats.resets == 0
 
 
+@pytest.mark.slow
 def test_car_entering_the_field_of_view() -> None:
-    """The car starts outside the camera's cone, drives under the quad, and is tracked from then on."""
+    """The car starts outside the camera's cone, drives under the quad, and is tracked from then on. The quad holds
+    its start until the car comes (``quad.lost_after_s`` 5 s: the search for a car not seen yet begins then; by
+    default, after 1 s, it would fly off along its heading ahead of this car, ``tests/test_acquisition.py``)."""
     parts = short(
         [
             "duration_s=12.0",
+            "quad.lost_after_s=5.0",
             "camera.fov_half_angle_deg=30",
             "car.start.x_m=-4.0",
             "car.start.speed_mps=1.0",
@@ -340,6 +349,7 @@ def test_car_entering_the_field_of_view() -> None:
     assert err[-50:].max() < 0.05
 
 
+@pytest.mark.slow
 def test_outliers_are_gated_and_counted() -> None:
     parts = short(["duration_s=12.0", "camera.outlier_prob=0.1", "camera.outlier_m=1.0"])
     trace, outcome = parts.run()
@@ -349,6 +359,7 @@ def test_outliers_are_gated_and_counted() -> None:
     assert m["tracking"]["pos_rmse_steady_m"] < 0.03
 
 
+@pytest.mark.slow
 def test_latency_is_applied_at_capture_time() -> None:
     parts = short(["duration_s=10.0", "camera.latency_s=0.1"])
     trace, outcome = parts.run()
@@ -375,6 +386,7 @@ def test_nan_state_is_diverged() -> None:
     assert outcome.status == "diverged" and outcome.reason.startswith("non-finite quad state")
 
 
+@pytest.mark.slow
 def test_falling_behind_ends_the_run_not_tracking_not_diverged(tmp_path: Path) -> None:
     """Farther than limits.max_distance_m from the target the run ends: the quad fell behind, it did not crash."""
     scenario = tmp_path / "far.yaml"
@@ -403,15 +415,25 @@ def _interrupt(args: list[str], ready, timeout: float = 60.0, sig: int = signal.
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_run_leaves_a_valid_recording(tmp_path: Path) -> None:
     scenario = tmp_path / "long.yaml"
     scenario.write_text(_with(duration_s=600.0))
     rrd, metrics = tmp_path / "long.rrd", tmp_path / "long.json"
-    # the run announces its start on stdout; 600 s of simulation leave the signal landing inside the loop
-    done = _interrupt(
-        ["run", str(scenario), "--rrd", str(rrd), "--metrics", str(metrics)],
-        lambda proc: proc.stdout.readline().startswith("running"),
-    )
+    # the run announces its start on stdout; once its recording has grown (rows go out at least every second of
+    # wall time) the loop is stepping, and 600 s of simulation leave the signal landing inside it
+    partial = tmp_path / "long.partial.rrd"
+    seen: list[int] = []
+
+    def stepping(proc: subprocess.Popen) -> bool:
+        if not seen:
+            seen.append(0 if not proc.stdout.readline().startswith("running") else 1)
+            return False
+        size = partial.stat().st_size if partial.exists() else 0
+        seen.append(size)
+        return len(seen) > 2 and seen[1] > 0 and size > seen[1]
+
+    done = _interrupt(["run", str(scenario), "--rrd", str(rrd), "--metrics", str(metrics)], stepping)
     assert done.returncode == 1, done.stderr
     m = json.loads(metrics.read_text())
     assert m["status"] == "interrupted" and 0 < m["sim_time_s"] < 600
@@ -420,6 +442,7 @@ def test_ctrl_c_during_run_leaves_a_valid_recording(tmp_path: Path) -> None:
     assert not list(tmp_path.glob(".*.tmp"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 1)], ids=["ctrl-c", "sigterm"])
 def test_a_stopped_bench_keeps_every_finished_result(sig: int, code: int, tmp_path: Path) -> None:
     out = tmp_path / "bench"
@@ -464,6 +487,7 @@ def _strip(m: dict) -> dict:
     return m
 
 
+@pytest.mark.slow
 def test_same_seed_same_metrics_in_process_across_workers_and_with_recording(tmp_path: Path) -> None:
     files = [SCENARIOS / "paper" / "straight_0.25.yaml", SCENARIOS / "hard" / "dropouts_30.yaml"]
     overrides = ["duration_s=3.0"]
@@ -473,10 +497,7 @@ def test_same_seed_same_metrics_in_process_across_workers_and_with_recording(tmp
             sc = load_scenario(f, overrides, seed)
             parts = build(sc)
             trace, outcome = parts.run()
-            m = compute(
-                trace, outcome, sc.label, seed, sc.world_kind, sc.limits.max_steady_error_m, overrides,
-                algorithm=parts.algorithm,
-            )  # fmt: skip
+            m = scenario_metrics(sc, trace, outcome, sc.label, seed, overrides, parts.algorithm)
             local[(sc.label, seed)] = _strip(m.to_dict())
     out = tmp_path / "bench"
     code = main(
@@ -498,11 +519,13 @@ def test_same_seed_same_metrics_in_process_across_workers_and_with_recording(tmp
     remote = {}
     for line in (out / "results.jsonl").read_text().splitlines():
         m = json.loads(line)
+        m.pop("suite")  # the folder it was read from: the bench's, not the run's
         remote[(m["scenario"], m["seed"])] = _strip(m)
     assert remote == local
     assert len(list((out / "rrd").glob("*.rrd"))) == 4
 
 
+@pytest.mark.slow
 def test_a_run_that_crashes_is_recorded_and_the_suite_goes_on(tmp_path: Path, monkeypatch, capsys) -> None:
     import quadtrack.factory as factory_module
 
@@ -524,6 +547,7 @@ def test_a_run_that_crashes_is_recorded_and_the_suite_goes_on(tmp_path: Path, mo
     assert "seed 1: error (RuntimeError: injected failure)" in (out / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_bench_check_names_every_scenario_and_metric_that_falls_short(tmp_path: Path, capsys) -> None:
     baseline = tmp_path / "baseline.yaml"
     baseline.write_text(

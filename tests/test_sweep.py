@@ -134,6 +134,7 @@ def test_a_combination_the_schema_refuses_is_skipped_with_the_reason(tmp_path: P
     assert the_plan.current is not None and the_plan.current.id == "mpc.horizon=30,mpc.control_horizon=10"
 
 
+@pytest.mark.slow
 def test_a_job_runs_from_the_scenario_text_alone(tmp_path: Path) -> None:
     scenario = _scenario(tmp_path, duration=2.0)
     spec = load_spec(_spec(tmp_path, [scenario], grid={"mpc.horizon": [12]}))
@@ -182,12 +183,13 @@ def test_a_bad_spec_is_one_line_naming_the_file_and_field_without_ray(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_spec_that_is_not_yaml_is_one_line(tmp_path: Path, capsys) -> None:
     spec = tmp_path / "spec.yaml"
     spec.write_text("name: [unclosed\n")
     assert main(["sweep", str(spec)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "spec.yaml: not valid YAML at line 2" in err
+    assert err.count("\n") == 1 and "spec.yaml: not valid YAML at line 1" in err  # where the bracket was opened
 
 
 def test_without_ray_the_sweep_says_in_one_line_how_to_install_it(tmp_path: Path, capsys, monkeypatch) -> None:
@@ -297,8 +299,8 @@ class FakeRay:
         fake = self
 
         class Remote:
-            def remote(self, job: Job, traces: bool) -> int:
-                assert not traces
+            def remote(self, job: Job, traces: bool, run_timeout_s: float | None) -> int:
+                assert not traces and run_timeout_s is None
                 fake.running.append(job)
                 fake.most_at_once = max(fake.most_at_once, len(fake.running) - len(fake.finished))
                 return job.seed
@@ -359,6 +361,7 @@ def _lines(path: Path) -> list[dict]:
     return [json.loads(line) for line in text.splitlines()]
 
 
+@pytest.mark.slow
 def test_a_small_sweep_on_a_local_ray(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     grid = {"mpc.horizon": [8, 12], "mpc.control_horizon": [2, 10]}  # 8 x 10: M > P, skipped
@@ -386,6 +389,27 @@ def test_a_small_sweep_on_a_local_ray(tmp_path: Path) -> None:
     assert match and match.group(1) == "2" and done.stdout.rstrip().endswith(match.group(0))
     noise = [ln for ln in done.stderr.splitlines() if not ln.startswith("sweep t: 4 cells x 1 scenarios")]
     assert noise == []  # Ray quiet: no INFO, no token line, no bar in a log
+
+
+@pytest.mark.slow
+def test_a_sweep_ends_a_run_that_hangs_and_goes_on_after_one_that_crashes(tmp_path: Path) -> None:
+    """On Ray too: a plugin that stops making progress is ended after --run-timeout (an error row with that
+    reason), one that segfaults costs its run only (Ray reports its worker lost), the healthy run is kept."""
+    pytest.importorskip("ray")
+    tests = Path(__file__).resolve().parent
+    scenario = tmp_path / "faults.yaml"
+    controller = {"kind": "faulty:Controller", "params": {"by_seed": {1: "hang", 2: "segv"}}}
+    scenario.write_text(json.dumps({"name": "faults", "seed": 0, "duration_s": 2.0, "controller": controller}))
+    spec = _spec(tmp_path, [scenario], grid={"mpc.horizon": [20]}, trials=3)
+    out = tmp_path / "out"
+    path = os.pathsep.join(filter(None, [str(tests), os.environ.get("PYTHONPATH")]))
+    done = _sweep([str(spec), "--out", str(out), "--jobs", "2", "--run-timeout", "30"], env={"PYTHONPATH": path})
+    assert done.returncode == 1, done.stderr
+    lines = {line["seed"]: line for line in _lines(out / "results.jsonl")}
+    assert sorted(lines) == [0, 1, 2] and lines[0]["status"] in ("ok", "not_tracking")
+    assert lines[1]["status"] == "error" and "no progress for 30 s (--run-timeout)" in lines[1]["reason"]
+    assert lines[2]["status"] == "error" and "died" in lines[2]["reason"]
+    assert "Traceback" not in done.stderr
 
 
 def _umask() -> int:
@@ -416,6 +440,7 @@ def _stop_when(proc: subprocess.Popen, ready: Callable[[], bool], signum: int) -
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
+@pytest.mark.slow
 def test_a_stopped_sweep_keeps_its_lines_and_resumes_without_repeating_a_run(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     spec = _spec(tmp_path, [_scenario(tmp_path, duration=6.0)], trials=8, grid={"mpc.horizon": [12, 16]})
@@ -538,6 +563,7 @@ def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Head]:
     assert _processes_of(temp_dir) == {}
 
 
+@pytest.mark.slow
 def test_address_joins_a_ray_start_head_with_its_own_token(tmp_path: Path, ray_head: Head) -> None:
     env, address = ray_head.env, ray_head.address
     spec = _spec(tmp_path, [_scenario(tmp_path, duration=2.0)], grid={"mpc.horizon": [12]})
@@ -563,6 +589,7 @@ def _untimed(row: dict) -> dict:
     return {k: _untimed(v) if isinstance(v, dict) else v for k, v in row.items() if k not in TIMING_FIELDS}
 
 
+@pytest.mark.slow
 def test_a_bench_on_a_ray_cluster_writes_the_rows_of_a_local_bench(tmp_path: Path, ray_head: Head) -> None:
     """``bench --address`` (and ``RAY_ADDRESS``) runs the suite as Ray tasks: the same rows as worker processes
     here, on the same seeds, and the same outputs."""

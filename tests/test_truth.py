@@ -53,6 +53,7 @@ def test_the_truth_is_eq3_solved_by_quadrature() -> None:
         assert v_end == pytest.approx(speed, rel=1e-15, abs=1e-15)
 
 
+@pytest.mark.slow
 def test_the_truth_is_the_estimators_arc_where_that_is_exact() -> None:
     """The estimator's ``unicycle_arc`` is exact at a constant speed (any turn) and on a straight line (any
     acceleration, with a stop or the top speed inside the step): there the two agree to rounding."""
@@ -145,6 +146,7 @@ def test_a_limited_drive_is_the_estimators_arc_to_micrometres() -> None:
     np.testing.assert_allclose(car.state, [x, y, z, yaw, v], atol=1e-5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "periods"), [("traffic/random_city.yaml", 300), ("hard/stop_and_go.yaml", 900)])
 def test_mujocos_car_body_follows_the_truth(name: str, periods: int) -> None:
     """The car's body as MuJoCo moves it, read at every physics step of hundreds of control periods (a random

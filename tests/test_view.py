@@ -40,6 +40,7 @@ DOWN = ((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # assets/quadrotor.
 MOUNT = Mounting((0.0, 0.0, -0.05), DOWN, 0.1, 0.25)  # the default picture (106 x 90 deg) and fiducial
 
 
+@pytest.mark.slow
 def test_the_linear_view_agrees_with_the_picture_where_it_is_sure() -> None:
     """The MPC's rows (``ViewGeometry.outside``) against the truth's own projection (``plant.Picture``, other
     code), at random tilts up to 30 degrees, headings and offsets: wherever the rows put the car 3 cm or more
@@ -109,6 +110,7 @@ def test_the_view_family_keeps_a_braking_car_in_the_picture() -> None:
     assert braking_run(view=True) < 0.03
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", [{"speed_limit_mps": 100.0}, {"position_weight": (500.0, 400.0, 500.0)}])
 def test_the_view_family_holds_when_each_heading_makes_the_matrices_again(config: dict[str, object]) -> None:
     """With a speed limit or unequal x and y weights a new heading is not only turned axes: the matrices, and the
@@ -140,6 +142,7 @@ def test_the_view_is_let_go_once_the_car_is_at_the_pictures_edge() -> None:
     assert not np.allclose(on.solve(x, near).wrench, off.solve(x, near).wrench, atol=1e-3)
 
 
+@pytest.mark.slow
 def test_keep_in_view_is_on_by_default_for_a_rendered_camera_only() -> None:
     def view_of(*overrides: str) -> object:
         controller = build(load_scenario(SCENARIOS / "paper" / "straight_1.25.yaml", list(overrides))).autopilot
@@ -187,6 +190,7 @@ def measured(t: float) -> StateMeasurement:
     return StateMeasurement(t, np.array([0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3), np.zeros(3))
 
 
+@pytest.mark.slow
 def test_a_lost_car_is_searched_for_by_climbing_and_found_again() -> None:
     """No frame for ``lost_after_s``: the reference climbs at ``search_rate_mps`` to ``search_climb_m`` above the
     tracking height, along the prediction, and the view is no longer asked for; from the next frame on it comes
@@ -244,6 +248,7 @@ def test_the_shims_frames_carry_the_calibrated_noise_that_grows_with_range() -> 
     np.testing.assert_array_equal(m.covariance, np.eye(4) * 1e-4)
 
 
+@pytest.mark.slow
 def test_a_car_under_a_bridge_is_lost_once_and_reacquired() -> None:
     """The vision suite's bridge: the rendered camera loses the car under the deck; the metrics count one loss,
     reacquired after about the 1.5 s it was hidden, and the car stayed inside the picture's geometry."""
@@ -288,8 +293,8 @@ def test_losses_are_gaps_of_more_than_a_second_between_frames() -> None:
 
     every = [round(0.1 * k, 3) for k in range(11)]  # 0 .. 1 s
     steady = _Frames(every + [round(1.0 + 0.1 * k, 3) for k in range(1, 40)], 4.9)
-    assert losses(steady, 246) == {"losses": 0, "reacquire_s": None, "lost_at_end": False}
+    assert losses(steady, 246, 1.0) == {"losses": 0, "reacquire_s": None, "lost_at_end": False}
     gap = _Frames([*every, 2.0, 2.1, 3.6, 3.7], 3.7)  # exactly 1 s: not lost; 1.5 s: lost, reacquired
-    assert losses(gap, 186) == {"losses": 1, "reacquire_s": pytest.approx(1.5), "lost_at_end": False}
+    assert losses(gap, 186, 1.0) == {"losses": 1, "reacquire_s": pytest.approx(1.5), "lost_at_end": False}
     end = _Frames(every, 3.0)  # the last frame 2 s before the end
-    assert losses(end, 151) == {"losses": 1, "reacquire_s": None, "lost_at_end": True}
+    assert losses(end, 151, 1.0) == {"losses": 1, "reacquire_s": None, "lost_at_end": True}

@@ -61,6 +61,7 @@ def test_the_roof_texture_is_the_dictionarys_marker() -> None:
     assert mount.side_m == pytest.approx(0.24) and mount.height_m == pytest.approx(0.251)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("quad", "car"),
     [
@@ -103,6 +104,7 @@ def test_without_opencv_a_rendered_camera_is_refused_in_one_line(monkeypatch) ->
     assert "camera.kind" in str(err.value) and "\n" not in str(err.value).strip()
 
 
+@pytest.mark.slow
 def test_a_paper_run_on_rendered_frames_tracks() -> None:
     """The paper's 1.25 m/s run, 12 s, on rendered frames and on the shim's (measured here: steady RMSE 1.2 cm
     rendered, 1.2 cm shim; 111 of the shim's 120 frames, the first second's lost while the quad pitches the car
@@ -120,6 +122,7 @@ def test_a_paper_run_on_rendered_frames_tracks() -> None:
     assert seen["camera"]["measurements"] >= 0.9 * shim["camera"]["measurements"]
 
 
+@pytest.mark.slow
 def test_the_recording_shows_the_marker_found(tmp_path: Path, monkeypatch) -> None:
     import rerun as rr
 

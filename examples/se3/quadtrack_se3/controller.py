@@ -31,7 +31,6 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from quadtrack.contracts import (
-    ATT,
     POS,
     RATE,
     VEL,
@@ -74,19 +73,6 @@ class SE3Params(BaseModel):
     feedforward: bool = Field(default=True, description="feed the reference's acceleration and heading rate forward")
     use_disturbance: bool = Field(default=True, description="cancel the autopilot's disturbance estimate")
     horizon_steps: int = Field(default=5, ge=2, description="reference instants asked for (one control period apart)")
-
-
-def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
-    """Body to world, ZYX Euler angles."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
-                              math.sin(yaw))  # fmt: skip
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def vee(m: FloatArray) -> FloatArray:
@@ -158,7 +144,7 @@ class SE3Controller:
         a = limit_acceleration(a, g, self._tilt, az_range, self.force_max / m)
         thrust_vector = m * (a + np.array([0.0, 0.0, g]))
 
-        rot = rpy_to_matrix(*(float(v) for v in x[ATT]))
+        rot = state.rotation  # body to world
         b3_d = thrust_vector / max(float(np.linalg.norm(thrust_vector)), 1e-9)
         b1_c = np.array([math.cos(yaw_d), math.sin(yaw_d), 0.0])
         b2_d = np.cross(b3_d, b1_c)

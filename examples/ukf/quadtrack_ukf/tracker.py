@@ -1,7 +1,8 @@
 """A car estimator (``quadtrack.contracts.CarEstimator``) on filterpy's unscented Kalman filter.
 
 The model is constant turn rate and acceleration (CTRA) on the state ``[x, y, z, yaw, v, yaw_rate, accel]``
-(quadtrack's 7-state layout, so quadtrack's model predictor extrapolates its estimates as it does its own): the car
+(quadtrack's 7-state layout, declared as the estimates' ``layout``, so quadtrack's model predictor extrapolates
+its estimates as it does its own): the car
 moves at speed ``v`` along its heading, the heading turns at ``yaw_rate``, the speed grows at ``accel``; white
 jerk and white yaw acceleration drive the last two (noise densities ``q_jerk``, ``q_yaw_accel``), a small white
 velocity noise the position (``q_position``). The camera measures ``[x, y, z, yaw]`` (``r_position``,
@@ -28,7 +29,7 @@ from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter, unsce
 from pydantic import BaseModel, ConfigDict, Field
 from scipy.stats import chi2
 
-from quadtrack.contracts import CarEstimate, EstimatorStep, FloatArray, FrameOutcome, PartContext
+from quadtrack.contracts import CTRA_LAYOUT, CarEstimate, EstimatorStep, FloatArray, FrameOutcome, PartContext
 
 DIM_X, DIM_Z = 7, 4
 X, Y, Z, YAW, SPEED, YAW_RATE, ACCEL = range(DIM_X)
@@ -357,5 +358,6 @@ class UKFTracker:
             mode_probabilities=np.zeros(0),
             t_posterior=self._t_post,
             x_posterior=self._x_post,
+            layout=CTRA_LAYOUT,  # [x y z yaw v w a]: what quadtrack's model predictor reads by name
         )
         return EstimatorStep(estimate, outcome, reaccepted)
