@@ -100,6 +100,14 @@ def resolve(path: str, base_dir: str | None) -> str:
     return path if os.path.isabs(path) or base_dir is None else os.path.join(base_dir, path)
 
 
+def lasts(track: Track, path: str, duration_s: float) -> None:
+    """A ``TrackError`` unless the track lasts the run."""
+    if track.duration_s < duration_s - 1e-9:
+        raise TrackError(
+            f"the track {path} lasts {track.duration_s:g} s, shorter than the run (duration_s {duration_s:g} s)"
+        )
+
+
 class ReplayParams(BaseModel):
     """The replay's parameters: the track file. Checked when the scenario loads (the file read, its columns,
     its time, and that it lasts the run)."""
@@ -114,12 +122,7 @@ class ReplayParams(BaseModel):
         context: dict[str, Any] = info.context or {}
         if "duration_s" not in context:  # built, not loaded: the car checks it itself
             return path
-        track = read_track(resolve(path, context.get("base_dir")))
-        duration = float(context["duration_s"])
-        if track.duration_s < duration - 1e-9:
-            raise ValueError(
-                f"the track {path} lasts {track.duration_s:g} s, shorter than the run (duration_s {duration:g} s)"
-            )
+        lasts(read_track(resolve(path, context.get("base_dir"))), path, float(context["duration_s"]))
         return path
 
 
@@ -189,10 +192,8 @@ class ReplayCar:
 def replay(context: CarContext, params: ReplayParams) -> ReplayCar:
     """The ``replay`` car model (entry point ``quadtrack.cars``)."""
     track = read_track(resolve(params.path, context.base_dir))
-    if track.duration_s < context.drive_s - 1e-9 and context.scenario is not None:
-        duration = float(context.scenario.duration_s)
-        if track.duration_s < duration - 1e-9:
-            raise TrackError(f"the track {params.path} lasts {track.duration_s:g} s, shorter than the run")
+    if context.scenario is not None:
+        lasts(track, params.path, float(context.scenario.duration_s))
     return ReplayCar(track, context.physics_dt)
 
 
