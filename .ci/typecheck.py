@@ -27,8 +27,10 @@ def link_tree() -> Path:
     for package, folder in sorted(mapping.items()):
         target = tree.joinpath(*package.split("."))
         target.mkdir(parents=True, exist_ok=True)
-        for source in (ROOT / folder).glob("*.py"):
-            os.symlink(source, target / source.name)
+        for source in (ROOT / folder).rglob("*.py"):  # the folder's subpackages too (sim/world/, sim/tools/, ...)
+            link = target / source.relative_to(ROOT / folder)
+            link.parent.mkdir(parents=True, exist_ok=True)
+            os.symlink(source, link)
     return tree
 
 

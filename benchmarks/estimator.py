@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from quadtrack.car import CarProgram, ProgramSegment, UnicycleCar
+from quadtrack.components.unicycle import CarProgram, ProgramSegment, UnicycleCar
 from quadtrack.contracts import Predictor
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
 from quadtrack.estimation.predictor import PredictorConfig, Source, make_predictor
 from quadtrack.geometry import wrap_angle
 
@@ -43,7 +43,7 @@ def trial(
     rng = np.random.default_rng(seed)
     car_rng, cam_rng = rng.spawn(2)
     car = UnicycleCar(start, program, 1e-6, DT / N_PHYS, N_PHYS, car_rng)
-    est = CarEstimator(config, DT, inputs=program.inputs_at)
+    est = QuadtrackEstimator(config, DT, inputs=program.inputs_at)
     pred: Predictor = make_predictor(PredictorConfig(kind=kind), DT)
     steps = round(seconds / DT)
     h = round(HORIZON / DT)

@@ -16,11 +16,11 @@ from collections import defaultdict
 
 import numpy as np
 
-from quadtrack.bench import VARIANTS, suite_files
-from quadtrack.paths import SCENARIOS
-from quadtrack.report import consistency
-from quadtrack.runner import Job, JobResult, execute
+from quadtrack.paths import SCENARIOS, suite_files
 from quadtrack.scenario import load_scenario
+from quadtrack.tools.bench import VARIANTS
+from quadtrack.tools.report import consistency
+from quadtrack.tools.runner import Job, JobResult, execute
 
 CLASSES = {
     "straight": [SCENARIOS / "paper" / "straight_1.25.yaml"],

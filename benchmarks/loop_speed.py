@@ -17,12 +17,12 @@ from pathlib import Path
 
 import mujoco
 
-from quadtrack.factory import build
-from quadtrack.loop import STAGES
+from quadtrack.loop.build import build
+from quadtrack.loop.closed_loop import STAGES
+from quadtrack.loop.recording import RerunRecorder
 from quadtrack.paths import SCENARIOS
-from quadtrack.recording import RerunRecorder
 from quadtrack.scenario import load_scenario
-from quadtrack.world import World, load_model
+from quadtrack.world.scene import World, load_model
 
 
 def physics_only(physics_hz: int, control_hz: int, seconds: float) -> float:

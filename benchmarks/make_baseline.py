@@ -96,7 +96,7 @@ def _entries(name: str, rows: list[dict[str, Any]]) -> list[str]:
 
 def main() -> None:
     from quadtrack.errors import ConfigError
-    from quadtrack.leaderboard import DEFAULT_LABEL, fallback_label, results_files, run_label
+    from quadtrack.tools.leaderboard import DEFAULT_LABEL, fallback_label, results_files, run_label
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument(

@@ -64,9 +64,9 @@ def record(path: Path) -> dict[str, Any]:
     """One run of the scenario at ``path`` (its own seed): its metrics, less timings, and its trace's digests."""
     import numpy as np
 
-    from quadtrack import factory
-    from quadtrack.loop import COLUMNS, NullRecorder
-    from quadtrack.metrics import scenario_metrics
+    from quadtrack.loop import build as factory
+    from quadtrack.loop.closed_loop import COLUMNS, NullRecorder
+    from quadtrack.loop.metrics import scenario_metrics
     from quadtrack.scenario import load_scenario
 
     scenario = load_scenario(path, [], None)

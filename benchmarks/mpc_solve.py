@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 
 from quadtrack.contracts import Airframe, Reference  # noqa: E402
 from quadtrack.control import qp  # noqa: E402
-from quadtrack.control.model import ATT, POS, STATE_DIM  # noqa: E402
+from quadtrack.control.linear_model import ATT, POS, STATE_DIM  # noqa: E402
 from quadtrack.control.mpc import LinearMPC, MPCConfig  # noqa: E402
 from quadtrack.paths import SCENARIOS  # noqa: E402
 
@@ -61,7 +61,7 @@ class Sequence:
 
 def record(path: Path, overrides: list[str], name: str) -> Sequence:
     """Fly the scenario with its own (OSQP) MPC and keep every call of ``LinearMPC.solve``."""
-    from quadtrack.factory import build
+    from quadtrack.loop.build import build
     from quadtrack.scenario import load_scenario
 
     calls: list[tuple[np.ndarray, Reference, np.ndarray | None] | None] = []
@@ -267,7 +267,7 @@ def measure(config: MPCConfig, airframe: Airframe, solves: int, repeats: int, dt
 
 
 def synthetic(args: argparse.Namespace) -> None:
-    from quadtrack.world import load_model, read_airframe
+    from quadtrack.world.scene import load_model, read_airframe
 
     airframe = read_airframe(load_model(500))
     dt = 0.02

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from quadtrack.paths import SCENARIOS
-from quadtrack.runner import Job, JobResult, execute
+from quadtrack.tools.runner import Job, JobResult, execute
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 DRAG = "world.drag={linear_nspm: [0.12, 0.12, 0.24], quadratic_nspm2: [0.01, 0.01, 0.02]}"

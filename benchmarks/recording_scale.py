@@ -78,7 +78,7 @@ def library_mb() -> float:
         out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
         return int(out.stdout.split()[-1]) / 1024.0
 
-    return peak("import quadtrack.loop; import rerun") - peak("import quadtrack.loop")
+    return peak("import quadtrack.loop.closed_loop; import rerun") - peak("import quadtrack.loop.closed_loop")
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """Start-up: the wall and CPU time of the command-line verbs a newcomer types first, each in a fresh interpreter.
 
 Prints, per command, the median over ``--repeats`` runs of the wall time and of the CPU time (user + system of
-the child process). The commands: importing ``quadtrack.factory`` (what building a scenario imports),
+the child process). The commands: importing ``quadtrack.loop.build`` (what building a scenario imports),
 ``quadtrack run`` of a 1 s paper scenario without recording, the same with its Rerun recording, ``quadtrack
 check scenarios/paper``, ``quadtrack schema`` and ``quadtrack --help``. Each runs in a fresh temporary folder
 (the run's outputs land there). ``--python`` names the interpreters to compare (each with quadtrack installed;
@@ -29,7 +29,7 @@ SCENARIO = PAPER / "straight_1.25.yaml"
 
 # name -> arguments after `python`
 COMMANDS: dict[str, list[str]] = {
-    "import": ["-c", "import quadtrack.factory"],
+    "import": ["-c", "import quadtrack.loop.build"],
     "run": ["-m", "quadtrack", "run", str(SCENARIO), "--set", "duration_s=1", "--no-rrd", "--quiet"],
     "run+rrd": ["-m", "quadtrack", "run", str(SCENARIO), "--set", "duration_s=1", "--quiet"],
     "check": ["-m", "quadtrack", "check", str(PAPER)],

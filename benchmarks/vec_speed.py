@@ -61,7 +61,7 @@ def measure(
 def quadtrack_step(n: int, nthread: int | None, seed: int) -> tuple[Callable[[], None], Callable[[], None]]:
     import gymnasium as gym
 
-    import quadtrack.gym_env  # noqa: F401 (registers the id)
+    import quadtrack.envs.track  # noqa: F401 (registers the id)
 
     env = gym.make_vec(
         "quadtrack/Track-v0",

@@ -20,12 +20,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import scipy.optimize
 
-from quadtrack import vision
-from quadtrack.camera import CameraConfig
+import quadtrack.components.rendered as vision
+from quadtrack.components.shim import CameraConfig
 from quadtrack.geometry import rpy_to_quat, wrap_angle
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world import World, load_model
+from quadtrack.world.scene import World, load_model
 
 HEIGHTS_M = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0)  # the camera above the marker's surface
 ANGLES_DEG = (0.0, 15.0, 30.0, 40.0)  # the marker's centre off the optical axis

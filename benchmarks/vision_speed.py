@@ -15,10 +15,10 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from quadtrack.factory import build
+from quadtrack.components.rendered import RenderedCamera
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.vision import RenderedCamera
 
 
 def main() -> None:

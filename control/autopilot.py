@@ -64,8 +64,8 @@ from quadtrack.control.allocation import Allocator
 from quadtrack.control.disturbance import OBSERVER_TIME_CONSTANT_S, CommandLog, DisturbanceObserver, Propagator
 from quadtrack.control.grasp import GraspConfig, GraspPlanner
 from quadtrack.control.landing import LandingConfig, LandingPlanner
+from quadtrack.control.linear_model import RELINEARIZE_DEG, YAW, state_vector
 from quadtrack.control.missions import GraspMission, LandMission, TrackMission
-from quadtrack.control.model import RELINEARIZE_DEG, YAW, state_vector
 from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
 from quadtrack.settings import Setting
 
@@ -171,7 +171,7 @@ class AutopilotConfig:
         return self.car_roof_m + self.floor_margin_m
 
 
-class Autopilot:
+class QuadtrackAutopilot:
     """A car estimator, a predictor and a controller wired for one flight (``quadtrack.contracts.Autopilot``).
     ``step`` once per control period of ``control_dt``."""
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadtrack.contracts import Airframe
-from quadtrack.control.model import INPUT_DIM, STATE_DIM, VEL, YAW, discretize, hover_continuous
+from quadtrack.control.linear_model import INPUT_DIM, STATE_DIM, VEL, YAW, discretize, hover_continuous
 from quadtrack.geometry import FloatArray, wrap_angle
 
 DIST_DIM = 3

@@ -51,7 +51,7 @@ import scipy.sparse as sp
 
 from quadtrack.contracts import Airframe, Reference
 from quadtrack.control.allocation import Allocator
-from quadtrack.control.model import (
+from quadtrack.control.linear_model import (
     INPUT_DIM,
     LAGGED_STATE_DIM,
     PITCH,

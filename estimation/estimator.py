@@ -1,4 +1,4 @@
-"""``CarEstimator``: the car's state at the control rate from sparse, noisy, possibly late camera frames.
+"""``QuadtrackEstimator``: the car's state at the control rate from sparse, noisy, possibly late camera frames.
 
 The filter runs at the frames: when one arrives it predicts from its last posterior to the frame's capture
 time (one step, whatever the interval: dropouts and latency included), gates the frame and updates. The
@@ -34,7 +34,7 @@ from quadtrack.contracts import (
     FrameOutcome,
 )
 from quadtrack.estimation.filters import FilterState, HeadingIMM, ModelEKF, heading_residual
-from quadtrack.estimation.models import (
+from quadtrack.estimation.motion_models import (
     ACCEL,
     CTRA_DIM,
     MEASURED,
@@ -207,7 +207,7 @@ class _Held:
     r: FloatArray
 
 
-class CarEstimator:
+class QuadtrackEstimator:
     """Estimates the car from camera frames (a ``quadtrack.contracts.CarEstimator``). ``step`` once per control
     step."""
 

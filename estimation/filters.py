@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from quadtrack.estimation.models import MEAS_YAW, SPEED, YAW, measurement_matrix
+from quadtrack.estimation.motion_models import MEAS_YAW, SPEED, YAW, measurement_matrix
 from quadtrack.geometry import FloatArray, wrap_angle
 
 # filterpy subpackages that import scipy modules no run uses: stats (scipy.stats) and discrete_bayes (scipy.ndimage)

@@ -36,7 +36,7 @@ from quadtrack.contracts import (
     Predictor,
 )
 from quadtrack.estimation.estimator import InputsFn
-from quadtrack.estimation.models import SPEED, YAW, extrapolate, limited_inputs, unicycle_arc
+from quadtrack.estimation.motion_models import SPEED, YAW, extrapolate, limited_inputs, unicycle_arc
 from quadtrack.geometry import FloatArray
 from quadtrack.settings import Setting
 

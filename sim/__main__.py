@@ -1,7 +1,7 @@
-"""``python -m quadtrack``: the command line (``quadtrack.cli``)."""
+"""``python -m quadtrack``: the command line (``quadtrack.tools.cli``)."""
 
 import sys
 
-from quadtrack.cli import main
+from quadtrack.tools.cli import main
 
 sys.exit(main())

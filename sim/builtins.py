@@ -13,7 +13,6 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
 
 from quadtrack import plugins
 from quadtrack.contracts import (
@@ -26,22 +25,15 @@ from quadtrack.contracts import (
     PartContext,
     Predictor,
 )
-from quadtrack.control.autopilot import Autopilot as QuadtrackAutopilot
-from quadtrack.control.autopilot import AutopilotConfig, default_mission
+from quadtrack.control.autopilot import AutopilotConfig, QuadtrackAutopilot, default_mission
 from quadtrack.control.lmpc import LMPCController
 from quadtrack.control.missions import TrackMission
 from quadtrack.control.mpc import LinearMPC, ViewGeometry
-from quadtrack.estimation.estimator import CarEstimator as QuadtrackEstimator
+from quadtrack.estimation.estimator import QuadtrackEstimator
 from quadtrack.estimation.predictor import make_predictor
 
 if TYPE_CHECKING:
     from quadtrack.scenario import Scenario
-
-
-class NoParams(BaseModel):
-    """A built-in's parameters: none (its settings are its scenario section's keys)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -49,7 +41,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def _builtin(fn: F) -> F:
     """A built-in plugin: it takes no params (``NoParams`` refuses any)."""
-    fn.Params = NoParams  # type: ignore[attr-defined]
+    fn.Params = plugins.NoParams  # type: ignore[attr-defined]
     return fn
 
 

@@ -565,7 +565,9 @@ class Controller(Protocol):
 
 
 # == the autopilot ============================================================================================
-Lap = Callable[[str], None]  # charges the wall time since the previous lap to a named stage (quadtrack.loop)
+Lap = Callable[
+    [str], None
+]  # charges the wall time since the previous lap to a named stage (quadtrack.loop.closed_loop)
 
 
 def no_lap(stage: str) -> None:
@@ -632,7 +634,7 @@ class Mounting:
 
 @dataclass(frozen=True, eq=False)
 class PartContext:
-    """What a replaceable part is told when it is built (``quadtrack.factory.build`` calls its factory with it):
+    """What a replaceable part is told when it is built (``quadtrack.loop.build.build`` calls its factory with it):
     the control period (s), the airframe the autopilot is told (nominal, with the rotors' lag), the car's true
     inputs (yaw rate rad/s, acceleration m/s^2) at a time, which only a part of the paper's known-inputs case may
     use, and the validated scenario (``quadtrack.scenario.Scenario``), from which quadtrack's own parts read their
@@ -825,7 +827,7 @@ class CarContext:
 @dataclass(frozen=True, eq=False)
 class SensorContext:
     """What a sensor is built from: the loop's periods, its own random stream, the scenario, the simulated world
-    (``quadtrack.world.World``, for a sensor that renders; most need nothing of it) and the car fiducial's height
+    (``quadtrack.world.scene.World``, for a sensor that renders; most need nothing of it) and the car fiducial's height
     above the car's origin (m)."""
 
     control_dt: float

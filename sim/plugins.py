@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any, Literal, NoReturn
 
 import numpy as np
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 from quadtrack.contracts import (
     PHASES,
@@ -82,6 +82,12 @@ class PluginFault(Exception):
 class UnresolvedPath(UnknownPlugin, PluginFault):
     """An import path whose module or attribute is not there: a load error like an unknown name, and, should the
     path stop resolving between the load and the build (a worker's environment), a plugin that did not import."""
+
+
+class NoParams(BaseModel):
+    """A plugin's parameters when it takes none (a built-in's settings are its scenario section's keys)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 @dataclass(frozen=True)
@@ -535,7 +541,7 @@ def provenance() -> dict[str, str | None]:
 
 def algorithm_record(label: str, used: Mapping[str, PluginSpec]) -> dict[str, Any]:
     """What produced a run (the metrics' ``algorithm``): the combination's label, each part it built (kind,
-    target, package and version, an import path's file hash; ``quadtrack.metrics.with_params`` adds the params the
+    target, package and version, an import path's file hash; ``quadtrack.loop.metrics.with_params`` adds the params the
     scenario gives it), and quadtrack's version and commit."""
     return {
         "label": label,

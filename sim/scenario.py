@@ -25,10 +25,10 @@ from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeVar
 import yaml
 from pydantic import BaseModel, Field, PrivateAttr, ValidationError, model_validator
 
-from quadtrack import vehicles
-from quadtrack.aero import WorldConfig
-from quadtrack.camera import CameraConfig
-from quadtrack.car import CarConfig
+import quadtrack.world.vehicles as vehicles
+from quadtrack.components.shim import CameraConfig
+from quadtrack.components.state import SensingConfig
+from quadtrack.components.unicycle import CarConfig
 from quadtrack.control.autopilot import AutopilotConfig
 from quadtrack.control.grasp import GraspConfig
 from quadtrack.control.landing import LandingConfig
@@ -37,17 +37,17 @@ from quadtrack.errors import ConfigError
 from quadtrack.estimation.estimator import EstimatorConfig
 from quadtrack.estimation.predictor import PredictorConfig
 from quadtrack.keys import UNIT_WORDS, describe_schema, section_of, unit_of
-from quadtrack.limits import Limits
 from quadtrack.presets import PRESETS, merged
-from quadtrack.rates import Rates
 from quadtrack.section import Derived, Finite, Positive, Section, _hints, derived, take, take_all_but
-from quadtrack.sensing import SensingConfig
 from quadtrack.settings import MAX_DURATION_S, Setting
+from quadtrack.world.aero import WorldConfig
+from quadtrack.world.limits import Limits
+from quadtrack.world.timing import Rates
 
 T = TypeVar("T")
 
-if TYPE_CHECKING:  # quadtrack.world imports MuJoCo, which loading a scenario does not need
-    from quadtrack.world import AirframeChanges
+if TYPE_CHECKING:  # quadtrack.world.scene imports MuJoCo, which loading a scenario does not need
+    from quadtrack.world.scene import AirframeChanges
 
 # Bounds that catch absurd values (a year-long run, a 10 MHz physics rate) with a stated limit.
 MAX_PHYSICS_HZ = 10_000
@@ -164,7 +164,7 @@ class QuadSection(Derived):
     ] = None  # None: the autopilot knows its exact state (the paper's setting)
 
     def airframe_changes(self) -> AirframeChanges:
-        from quadtrack.world import AirframeChanges
+        from quadtrack.world.scene import AirframeChanges
 
         return AirframeChanges(self.rotor_time_constant_s, self.model_error.mass, self.model_error.inertia)
 

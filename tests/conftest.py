@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from quadtrack.world import World, load_model
+from quadtrack.world.scene import World, load_model
 
 
 @pytest.fixture

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadtrack.car import CarProgram, ProgramSegment, UnicycleCar
+from quadtrack.components.unicycle import CarProgram, ProgramSegment, UnicycleCar
 from quadtrack.contracts import CarEstimate, Predictor
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
 from quadtrack.estimation.predictor import PredictorConfig, make_predictor
 from quadtrack.geometry import wrap_angle
 
@@ -22,7 +22,7 @@ class SyntheticRun:
     truth: np.ndarray  # (K, 5) true state at each control step
     estimates: list[CarEstimate | None]
     predictions: list[np.ndarray | None]  # predicted position at t + horizon, made at step k
-    estimator: CarEstimator
+    estimator: QuadtrackEstimator
 
 
 def straight(speed: float = 1.25) -> tuple[np.ndarray, CarProgram]:
@@ -48,7 +48,7 @@ def run(
     rng = np.random.default_rng(seed)
     car_rng, cam_rng = rng.spawn(2)
     car = UnicycleCar(start, program, q, CONTROL_DT / PHYS_PER_CONTROL, PHYS_PER_CONTROL, car_rng)
-    est = CarEstimator(config, CONTROL_DT, inputs=program.inputs_at)
+    est = QuadtrackEstimator(config, CONTROL_DT, inputs=program.inputs_at)
     pred: Predictor = make_predictor(PredictorConfig(kind=predictor), CONTROL_DT)
     truth, estimates, predictions = [], [], []
     steps = round(seconds / CONTROL_DT)

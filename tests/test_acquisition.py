@@ -13,13 +13,13 @@ from test_autopilot import AIRFRAME  # the MJCF airframe's numbers, written out 
 
 from quadtrack.contracts import CameraFrame, Observation, StateMeasurement
 from quadtrack.control.acquisition import OVERLAP, SearchPattern
-from quadtrack.control.autopilot import Autopilot, AutopilotConfig
+from quadtrack.control.autopilot import AutopilotConfig, QuadtrackAutopilot
 from quadtrack.control.lmpc import LMPCController
 from quadtrack.control.mpc import LinearMPC, MPCConfig
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
 from quadtrack.estimation.predictor import ModelPredictor
-from quadtrack.factory import build
-from quadtrack.metrics import scenario_metrics
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 
@@ -54,11 +54,11 @@ def test_the_square_expands_from_the_start_along_the_heading_and_climbs() -> Non
     assert p.climbed(0.5) == 0.0 and p.climbed(2.0) == 1.0 and p.climbed(9.0) == 2.0
 
 
-def autopilot(**config: object) -> Autopilot:
+def autopilot(**config: object) -> QuadtrackAutopilot:
     controller = LMPCController(LinearMPC(AIRFRAME, MPCConfig(), DT))
-    return Autopilot(
+    return QuadtrackAutopilot(
         AutopilotConfig(**config),  # type: ignore[arg-type]
-        CarEstimator(EstimatorConfig(), DT),
+        QuadtrackEstimator(EstimatorConfig(), DT),
         ModelPredictor(),
         controller,
         AIRFRAME,
@@ -70,7 +70,7 @@ def measured(t: float) -> StateMeasurement:
     return StateMeasurement(t, np.array([0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3), np.zeros(3))
 
 
-def fly(ap: Autopilot, steps: int, frames_from: float = math.inf) -> tuple[np.ndarray, list[bool]]:
+def fly(ap: QuadtrackAutopilot, steps: int, frames_from: float = math.inf) -> tuple[np.ndarray, list[bool]]:
     """The reference's first point at each step (a frame of the car at (3, 0) every 5th step from
     ``frames_from`` on) and whether the autopilot was searching."""
     points, searching = [], []

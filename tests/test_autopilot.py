@@ -9,10 +9,10 @@ import pytest
 
 from quadtrack.contracts import Airframe, CameraFrame, Observation, StateMeasurement
 from quadtrack.control.allocation import Allocator
-from quadtrack.control.autopilot import Autopilot, AutopilotConfig
+from quadtrack.control.autopilot import AutopilotConfig, QuadtrackAutopilot
 from quadtrack.control.lmpc import LMPCController
 from quadtrack.control.mpc import LinearMPC, MPCConfig
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
 from quadtrack.estimation.predictor import ModelPredictor
 
 DT = 0.02
@@ -33,10 +33,10 @@ P = MPCConfig().horizon
 ALLOCATOR = Allocator(AIRFRAME)
 
 
-def autopilot(**config) -> Autopilot:
+def autopilot(**config) -> QuadtrackAutopilot:
     controller = LMPCController(LinearMPC(AIRFRAME, MPCConfig(), DT))
-    return Autopilot(
-        AutopilotConfig(**config), CarEstimator(EstimatorConfig(), DT), ModelPredictor(), controller, AIRFRAME, DT
+    return QuadtrackAutopilot(
+        AutopilotConfig(**config), QuadtrackEstimator(EstimatorConfig(), DT), ModelPredictor(), controller, AIRFRAME, DT
     )
 
 

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.camera import Camera, CameraConfig
-from quadtrack.rates import Rates
-from quadtrack.world import World
+from quadtrack.components.shim import Camera, CameraConfig
+from quadtrack.world.scene import World
+from quadtrack.world.timing import Rates
 
 
 def run_camera(world: World, config: CameraConfig, steps: int, every: int = 5, seed: int = 3):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadtrack.factory import build
 from quadtrack.geometry import quat_to_matrix, rpy_to_quat
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 

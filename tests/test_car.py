@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.car import CAR_DIM, CarProgram, ProgramSegment, RandomDriver, UnicycleCar
+from quadtrack.components.unicycle import CAR_DIM, CarProgram, ProgramSegment, RandomDriver, UnicycleCar
 
 
 def drive(car: UnicycleCar, seconds: float, dt: float) -> None:

@@ -13,11 +13,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from quadtrack.bench import load_baseline
-from quadtrack.cli import main
 from quadtrack.paths import ROOT, SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.sweep import load_spec, plan
+from quadtrack.tools.bench import load_baseline
+from quadtrack.tools.cli import main
+from quadtrack.tools.sweep import load_spec, plan
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 SHORT = ["--trials", "1", "--jobs", "1", "--set", "duration_s=2"]

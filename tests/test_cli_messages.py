@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from quadtrack.cli import build_parser, main, summary
 from quadtrack.errors import ConfigError
-from quadtrack.metrics import Metrics
+from quadtrack.loop.metrics import Metrics
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import parse_yaml
+from quadtrack.tools.cli import build_parser, main, summary
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 

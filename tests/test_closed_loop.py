@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.factory import build
 from quadtrack.geometry import wrap_angles
-from quadtrack.metrics import compute
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import compute
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 

@@ -11,12 +11,12 @@ import pytest
 import yaml
 
 from quadtrack import plugins
-from quadtrack.cli import main
-from quadtrack.factory import build
-from quadtrack.loop import NullRecorder, Stepper
-from quadtrack.metrics import scenario_metrics
-from quadtrack.replay import read_track, write_track
+from quadtrack.components.replay import read_track, write_track
+from quadtrack.loop.build import build
+from quadtrack.loop.closed_loop import NullRecorder, Stepper
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.scenario import load_scenario
+from quadtrack.tools.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "scenarios" / "paper" / "straight_1.25.yaml"

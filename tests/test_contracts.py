@@ -29,8 +29,8 @@ from quadtrack.contracts import (
     Predictor,
     Reference,
 )
-from quadtrack.factory import build
-from quadtrack.metrics import scenario_metrics
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 

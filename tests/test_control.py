@@ -7,7 +7,7 @@ import pytest
 
 from quadtrack.contracts import Reference
 from quadtrack.control.allocation import Allocator
-from quadtrack.control.model import (
+from quadtrack.control.linear_model import (
     ATT,
     PITCH,
     POS,
@@ -21,7 +21,7 @@ from quadtrack.control.model import (
     hover_continuous,
 )
 from quadtrack.control.mpc import LinearMPC, MPCConfig, OSQPSettings
-from quadtrack.world import World, load_model, read_airframe
+from quadtrack.world.scene import World, load_model, read_airframe
 
 DT = 0.02
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.factory import build
-from quadtrack.metrics import scenario_metrics, tracking_error
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import scenario_metrics, tracking_error
 from quadtrack.scenario import validate
 
 pytestmark = pytest.mark.slow  # every test flies a 6 s turn at 0.9 g

@@ -6,9 +6,9 @@ import pytest
 from scipy.integrate import quad
 from scipy.stats import chi2
 
-from quadtrack.car import unicycle_step
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
-from quadtrack.estimation.models import extrapolate
+from quadtrack.components.unicycle import unicycle_step
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
+from quadtrack.estimation.motion_models import extrapolate
 from quadtrack.estimation.predictor import (
     PolynomialPredictor,
     PredictorConfig,
@@ -61,7 +61,7 @@ def test_regularization_is_the_papers_objective() -> None:
 def _fed_polynomial(x0: float, t0: float, lam: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """Positions and velocities the polynomial predictor makes 0 and 0.6 s ahead after 2 s of a car at
     1.25 m/s along x from ``x0``, the clock starting at ``t0``."""
-    est = CarEstimator(EstimatorConfig(kind="paper"), 0.02)
+    est = QuadtrackEstimator(EstimatorConfig(kind="paper"), 0.02)
     pred = PolynomialPredictor(PredictorConfig(kind="polynomial", order=2, window_s=1.0, lam=lam), 0.02)
     rng = np.random.default_rng(7)
     for k in range(100):
@@ -95,7 +95,7 @@ def test_polynomial_regularization_bends_less() -> None:
 
 
 def test_polynomial_predictor_falls_back_with_too_few_points() -> None:
-    est = CarEstimator(EstimatorConfig(kind="paper"), 0.02)
+    est = QuadtrackEstimator(EstimatorConfig(kind="paper"), 0.02)
     pred = PolynomialPredictor(PredictorConfig(kind="polynomial", order=2), 0.02)
     e = est.step(0.0, np.array([1.0, 2.0, 0.0, 0.5])).estimate
     assert e is not None
@@ -246,8 +246,8 @@ def test_late_frames_are_applied_at_their_capture_time() -> None:
     config = EstimatorConfig()
     rng = np.random.default_rng(4)
     frames = {k: np.array([1.5 * k * 0.02, 0.0, 0.0, 0.0]) + rng.normal(0, 0.01, 4) for k in range(0, 300, 5)}
-    on_time = CarEstimator(config, 0.02)
-    late = CarEstimator(config, 0.02)
+    on_time = QuadtrackEstimator(config, 0.02)
+    late = QuadtrackEstimator(config, 0.02)
     delay = 5
     for k in range(300 + delay):
         t = k * 0.02
@@ -266,7 +266,7 @@ def test_frames_out_of_order_are_applied_at_their_capture_time() -> None:
     the estimate of the three frames in order."""
     config = EstimatorConfig()
     frames = {0: np.array([0.0, 0.0, 0.0, 0.0]), 5: np.array([0.1, 0.0, 0.0, 0.0]), 10: np.array([0.2, 0.0, 0.0, 0.0])}
-    ordered, shuffled = CarEstimator(config, 0.02), CarEstimator(config, 0.02)
+    ordered, shuffled = QuadtrackEstimator(config, 0.02), QuadtrackEstimator(config, 0.02)
     for k in range(11):
         ordered.step(k * 0.02, frames.get(k))
         if k in (0, 10):
@@ -281,7 +281,7 @@ def test_frames_out_of_order_are_applied_at_their_capture_time() -> None:
 
 
 def test_frames_older_than_the_history_are_dropped_and_counted() -> None:
-    est = CarEstimator(EstimatorConfig(history_s=0.2), 0.02)
+    est = QuadtrackEstimator(EstimatorConfig(history_s=0.2), 0.02)
     for k in range(51):
         est.step(k * 0.02, np.array([0.02 * k, 0.0, 0.0, 0.0]) if k % 5 == 0 else None)
     before = est.estimate_at(51 * 0.02)

@@ -25,12 +25,12 @@ from quadtrack_ukf import UKFTracker
 from quadtrack_ukf.tracker import YAW_RATE, ctra
 
 from quadtrack import plugins
-from quadtrack.cli import main
 from quadtrack.contracts import PUBLIC_MODULES, CarEstimator, Controller, PartContext
 from quadtrack.control.saturation import WrenchLimiter
-from quadtrack.factory import build
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
+from quadtrack.tools.cli import main
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"

@@ -8,18 +8,18 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.car import CarProgram, ProgramSegment, UnicycleCar
+from quadtrack.components.unicycle import CarProgram, ProgramSegment, UnicycleCar
 from quadtrack.contracts import CarEstimate, CarLimits, Reference
 from quadtrack.control.disturbance import CommandLog
-from quadtrack.control.model import POS, STATE_DIM
+from quadtrack.control.linear_model import POS, STATE_DIM
 from quadtrack.control.mpc import LinearMPC, MPCConfig, QPSolver
-from quadtrack.estimation.models import limited_inputs
+from quadtrack.estimation.motion_models import limited_inputs
 from quadtrack.estimation.predictor import PolynomialPredictor, PredictorConfig
-from quadtrack.factory import build
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.truth_motion import eq3_step
-from quadtrack.world import load_model, read_airframe
+from quadtrack.world.car_motion import eq3_step
+from quadtrack.world.scene import load_model, read_airframe
 
 
 @pytest.fixture(scope="module")
@@ -183,7 +183,7 @@ def test_physics_in_blocks_is_the_physics_step_by_step(suite: str) -> None:
 def test_the_model_predictors_grid_is_the_estimates_own_extrapolation() -> None:
     """Read off the posterior's grid, the horizon is the carried estimate's extrapolation (a fading maneuver is
     extrapolated from the estimate itself)."""
-    from quadtrack.estimation.models import extrapolate
+    from quadtrack.estimation.motion_models import extrapolate
     from quadtrack.estimation.predictor import ModelPredictor
 
     posterior = np.array([1.0, 2.0, 0.0, 0.3, 5.0, 0.5, 1.0])  # x y z yaw v, turn rate, acceleration

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from quadtrack.cli import main
 from quadtrack.paths import SCENARIOS
+from quadtrack.tools.cli import main
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 TESTS = Path(__file__).resolve().parent
@@ -267,12 +267,12 @@ def test_the_metrics_file_is_whole_or_absent(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A write that fails at the end (the disk full) leaves no metrics file, no temporary file, one line."""
-    import quadtrack.metrics
+    import quadtrack.loop.metrics
 
     def full(*_: Any) -> None:
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(quadtrack.metrics.os, "replace", full)
+    monkeypatch.setattr(quadtrack.loop.metrics.os, "replace", full)
     metrics = tmp_path / "m.json"
     assert main(["run", str(PAPER), "--quiet", "--no-rrd", "--set", "duration_s=0.5", "--metrics", str(metrics)]) == 2
     err = capsys.readouterr().err

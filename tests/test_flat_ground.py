@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.car import CAR_DIM, RandomDriver, UnicycleCar
+from quadtrack.components.unicycle import CAR_DIM, RandomDriver, UnicycleCar
 from quadtrack.estimation.estimator import EstimatorConfig
-from quadtrack.estimation.models import YAW, ManeuverNoise, Z, process_noise
-from quadtrack.factory import build
+from quadtrack.estimation.motion_models import YAW, ManeuverNoise, Z, process_noise
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 from tests.synthetic import CONTROL_DT, CONTROL_PER_CAMERA, circle, run

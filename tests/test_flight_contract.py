@@ -34,15 +34,15 @@ from quadtrack.contracts import (
     Reference,
     StateMeasurement,
 )
-from quadtrack.control.autopilot import Autopilot, AutopilotConfig, rate_matrix
+from quadtrack.control.autopilot import AutopilotConfig, QuadtrackAutopilot, rate_matrix
 from quadtrack.estimation.predictor import KnownInputsPredictor, ModelPredictor, PolynomialPredictor, PredictorConfig
-from quadtrack.factory import build
 from quadtrack.geometry import quat_to_matrix
 from quadtrack.geometry import rpy_to_quat as geometry_rpy_to_quat
-from quadtrack.metrics import scenario_metrics
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world import load_model, read_airframe
+from quadtrack.world.scene import load_model, read_airframe
 
 DT = 0.02
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
@@ -132,7 +132,7 @@ class Recorder:
 def fly_circle(estimator: Any, predictor: Any, steps: int = 20, yaw: str = "follow") -> list[Reference]:
     af = read_airframe(load_model(500))
     controller = Recorder(af)
-    ap = Autopilot(AutopilotConfig(yaw=yaw), estimator, predictor, controller, af, DT)  # type: ignore[arg-type]
+    ap = QuadtrackAutopilot(AutopilotConfig(yaw=yaw), estimator, predictor, controller, af, DT)  # type: ignore[arg-type]
     for k in range(steps):
         t = 1.0 + k * DT
         measured = StateMeasurement(t, np.array([0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3), np.zeros(3))

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from quadtrack.contracts import CameraFrame
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
-from quadtrack.factory import build
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
 from quadtrack.geometry import FloatArray
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
 
@@ -29,9 +29,9 @@ def _far_noise(lever: FloatArray) -> FloatArray:
     return r
 
 
-def _tracked(kind: str) -> tuple[CarEstimator, float]:
+def _tracked(kind: str) -> tuple[QuadtrackEstimator, float]:
     """An estimator that has followed a car driving straight along x for 4 s on frames of the fixed noise."""
-    est = CarEstimator(EstimatorConfig(kind=kind, measurement_noise=FIXED), DT)  # type: ignore[arg-type]
+    est = QuadtrackEstimator(EstimatorConfig(kind=kind, measurement_noise=FIXED), DT)  # type: ignore[arg-type]
     rng = np.random.default_rng(0)
     t = 0.0
     for _ in range(100):

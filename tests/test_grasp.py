@@ -10,16 +10,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadtrack import vehicles
-from quadtrack.car import PayloadConfig
+import quadtrack.world.vehicles as vehicles
+from quadtrack.components.unicycle import PayloadConfig
 from quadtrack.contracts import Command, Observation, StepLog
 from quadtrack.control.grasp import GraspConfig, GraspPlanner
 from quadtrack.errors import ConfigError
-from quadtrack.factory import build
-from quadtrack.metrics import HOLD_S, LIFT_M, compute
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import HOLD_S, LIFT_M, compute
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world import GRIPPER_BODY, ROTOR_ACTUATORS, World, load_model
+from quadtrack.world.scene import GRIPPER_BODY, ROTOR_ACTUATORS, World, load_model
 
 GRASP = SCENARIOS / "grasp"
 HOVER = np.full(4, 2.943)
@@ -163,7 +163,7 @@ SHORT = [
 
 @pytest.mark.slow
 def test_a_short_grasp_succeeds_and_the_disturbance_estimate_takes_the_payload_weight(tmp_path: Path) -> None:
-    from quadtrack.recording import RerunRecorder
+    from quadtrack.loop.recording import RerunRecorder
 
     scenario = load_scenario(GRASP / "straight_2.yaml", SHORT)
     recorder = RerunRecorder(tmp_path / "grasp.rrd", "grasp")
@@ -206,7 +206,7 @@ class _LetsGo:
 
 @pytest.mark.slow
 def test_the_metrics_judge_a_payload_let_go_in_flight_as_dropped() -> None:
-    from quadtrack.loop import run
+    from quadtrack.loop.closed_loop import run
 
     scenario = load_scenario(GRASP / "straight_2.yaml", ["duration_s=8.5", "quad.mission.start_s=3.0"])
     parts = build(scenario)
@@ -220,8 +220,8 @@ def test_the_metrics_judge_a_payload_let_go_in_flight_as_dropped() -> None:
 
 @pytest.mark.slow
 def test_the_run_summary_says_how_the_grasp_went() -> None:
-    from quadtrack.cli import summary
-    from quadtrack.metrics import Metrics
+    from quadtrack.loop.metrics import Metrics
+    from quadtrack.tools.cli import summary
 
     m = Metrics.failed("grasp-x", 0, "r", 1.0).to_dict() | {"status": "ok", "reason": None}  # a run that ended
     m["grasp"] = {"success": True, "attempts": 2, "grasp_time_s": 10.12, "relative_speed_mps": 0.12,

@@ -1,4 +1,4 @@
-"""The Gymnasium environment ``quadtrack/Track-v0`` (``quadtrack.gym_env``) and the body-rate controller it flies."""
+"""The Gymnasium environment ``quadtrack/Track-v0`` (``quadtrack.envs.track``) and the body-rate controller it flies."""
 
 import json
 import re
@@ -14,12 +14,12 @@ gym = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from quadtrack import factory  # noqa: E402
-from quadtrack.cli import main  # noqa: E402
-from quadtrack.control.rates import RateGains, rate_torque  # noqa: E402
-from quadtrack.gym_env import ENV_ID, TrackEnv  # noqa: E402
+from quadtrack.control.body_rates import RateGains, rate_torque  # noqa: E402
+from quadtrack.envs.track import ENV_ID, TrackEnv  # noqa: E402
+from quadtrack.loop import build as factory  # noqa: E402
 from quadtrack.paths import SCENARIOS  # noqa: E402
 from quadtrack.scenario import load_scenario  # noqa: E402
+from quadtrack.tools.cli import main  # noqa: E402
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 SHORT = ["duration_s=3"]
@@ -96,7 +96,7 @@ def test_check_env_passes(observation: str, action: str) -> None:
 def test_the_module_prefixed_id_makes_it_without_importing_quadtrack_first() -> None:
     code = (
         "import sys, gymnasium as gym\n"
-        f"env = gym.make('quadtrack.gym_env:{ENV_ID}', scenario={str(PAPER)!r}, overrides=['duration_s=0.1'])\n"
+        f"env = gym.make('quadtrack.envs.track:{ENV_ID}', scenario={str(PAPER)!r}, overrides=['duration_s=0.1'])\n"
         "obs, info = env.reset()\n"
         "print(env.observation_space.shape, env.action_space.shape, type(env.unwrapped).__name__)\n"
     )
@@ -109,8 +109,9 @@ def test_quadtrack_imports_without_gymnasium_and_only_gym_env_imports_it() -> No
     code = (
         "import sys\n"
         "sys.modules['gymnasium'] = None\n"  # as if not installed
-        "import quadtrack, quadtrack.factory, quadtrack.loop, quadtrack.cli, quadtrack.control.rates\n"
-        "try:\n    import quadtrack.gym_env\nexcept ImportError:\n    print('no gym')\n"
+        "import quadtrack, quadtrack.loop.build, quadtrack.loop.closed_loop, quadtrack.tools.cli\n"
+        "import quadtrack.control.body_rates\n"
+        "try:\n    import quadtrack.envs.track\nexcept ImportError:\n    print('no gym')\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert out.stdout.strip() == "no gym"
@@ -120,7 +121,7 @@ def test_quadtrack_imports_without_gymnasium_and_only_gym_env_imports_it() -> No
         for p in (ROOT / folder).rglob("*.py")
         if re.search(r"^\s*(import gymnasium|from gymnasium)", p.read_text(), re.MULTILINE)
     )
-    assert importers == ["sim/gym_env.py"]
+    assert importers == ["sim/envs/track.py"]
 
 
 def test_spaces_and_the_thrusts_action_span_each_rotors_range() -> None:

@@ -8,15 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.cli import main
 from quadtrack.contracts import PHASES
 from quadtrack.control.landing import LandingConfig, LandingPlanner
-from quadtrack.factory import build
-from quadtrack.loop import Trace
-from quadtrack.metrics import compute, landing_outcome
+from quadtrack.loop.build import build
+from quadtrack.loop.closed_loop import Trace
+from quadtrack.loop.metrics import compute, landing_outcome
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world import World, load_model
+from quadtrack.tools.cli import main
+from quadtrack.world.scene import World, load_model
 
 DT, P = 0.02, 30
 TRACK = 1.0  # the tracking height above the car's origin
@@ -230,7 +230,7 @@ def test_the_car_body_follows_the_truth() -> None:
 @pytest.fixture(scope="module")
 def short_landing(tmp_path_factory):
     """The 5 m/s landing, begun at 4 s and recorded, to 9 s: about 3 s standing on the pad."""
-    from quadtrack.recording import RerunRecorder
+    from quadtrack.loop.recording import RerunRecorder
 
     scenario = load_scenario(SCENARIOS / "landing" / "straight_5.yaml", ["duration_s=9.0", "quad.mission.start_s=4.0"])
     rrd = tmp_path_factory.mktemp("landing") / "landing.rrd"
@@ -273,8 +273,8 @@ def test_a_landing_recording_plots_tracking_while_it_tracks_and_the_pad_after(sh
     import rerun.blueprint as rrb
     from rerun.chunk import RrdReader
 
-    from quadtrack.metrics import steady_start, tracking_steps
-    from quadtrack.recording import blueprint
+    from quadtrack.loop.metrics import steady_start, tracking_steps
+    from quadtrack.loop.recording import blueprint
 
     _, trace, _, rrd, _ = short_landing
     k = tracking_steps(trace, landing=True)
@@ -318,7 +318,7 @@ def test_a_landing_recording_plots_tracking_while_it_tracks_and_the_pad_after(sh
 def test_the_bench_s_error_curve_of_a_landing_run_stops_where_the_landing_begins() -> None:
     """Fig. 3 shows what the metrics count: the tracking part. After start_s the quad heads for the pad, 1 m
     below the tracking offset, which is no tracking error (the curve climbed to 64 cm)."""
-    from quadtrack.runner import Job, run_job
+    from quadtrack.tools.runner import Job, run_job
 
     path = str(SCENARIOS / "landing" / "straight_5.yaml")
     result = run_job(Job(path, ("duration_s=6", "quad.mission.start_s=3"), 0, 0, "landing-straight-5", None))

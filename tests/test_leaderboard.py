@@ -13,11 +13,11 @@ from typing import Any
 
 import pytest
 
-from quadtrack.bench import load_baseline, prepare_out
-from quadtrack.cli import main
-from quadtrack.leaderboard import COMPARE_MARKER, export_table, flatten, load_compare, run_label
-from quadtrack.metrics import Metrics
+from quadtrack.loop.metrics import Metrics
 from quadtrack.paths import ROOT, SCENARIOS
+from quadtrack.tools.bench import load_baseline, prepare_out
+from quadtrack.tools.cli import main
+from quadtrack.tools.leaderboard import COMPARE_MARKER, export_table, flatten, load_compare, run_label
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 
@@ -401,7 +401,7 @@ def test_overlapping_results_count_each_run_once_and_say_so(tmp_path: Path, caps
 def test_the_leaderboard_figure_draws_each_cells_runs_side_by_side(tmp_path: Path, monkeypatch, capsys) -> None:
     """``OUT/leaderboard.png`` beside the table, drawn from each (suite, combination)'s steady RMSEs in cm, in the
     table's order, and linked from the markdown; none when no run has a steady RMSE."""
-    import quadtrack.figures as figures
+    import quadtrack.tools.figures as figures
 
     drawn: list[tuple] = []
     real = figures.leaderboard_figure
@@ -453,8 +453,8 @@ def test_each_combinations_figures_name_it(tmp_path: Path, monkeypatch) -> None:
     "default"; the top views' titles too; without a name given, the runs' labels."""
     import numpy as np
 
-    from quadtrack.bench import write_figures
-    from quadtrack.report import Collected
+    from quadtrack.tools.bench import write_figures
+    from quadtrack.tools.report import Collected
 
     texts = saved_texts(monkeypatch)
     t = np.linspace(0.0, 2.0, 11)
@@ -475,7 +475,7 @@ def test_each_combinations_figures_name_it(tmp_path: Path, monkeypatch) -> None:
 
 @pytest.mark.slow
 def test_a_combinations_summary_states_its_own_run_time_and_what_the_prediction_column_depends_on() -> None:
-    from quadtrack.report import PREDICTION_NOTE, Collected, summary_markdown
+    from quadtrack.tools.report import PREDICTION_NOTE, Collected, summary_markdown
 
     c = Collected()
     c.metrics = [record("paper-x", s, 0.01, 0.02) for s in (0, 1)]

@@ -6,12 +6,12 @@ import pytest
 import yaml
 
 from quadtrack import __version__
-from quadtrack.cli import main
-from quadtrack.factory import build
-from quadtrack.loop import STAGES
-from quadtrack.metrics import Metrics, compute, dotted_keys
+from quadtrack.loop.build import build
+from quadtrack.loop.closed_loop import STAGES
+from quadtrack.loop.metrics import Metrics, compute, dotted_keys
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
+from quadtrack.tools.cli import main
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 
@@ -75,8 +75,8 @@ def test_recording_reads_back(five_second_run) -> None:
     most BLOCK_ROWS rows."""
     from rerun.chunk import RrdReader
 
-    from quadtrack.loop import BLOCK_ROWS
-    from quadtrack.recording import ENTITY_PATHS, STRIP_CHUNK_POINTS
+    from quadtrack.loop.closed_loop import BLOCK_ROWS
+    from quadtrack.loop.recording import ENTITY_PATHS, STRIP_CHUNK_POINTS
 
     _, rrd, _ = five_second_run
     assert not rrd.with_name(rrd.stem + ".partial.rrd").exists()  # renamed into place when the run ended
@@ -145,7 +145,7 @@ def test_run_records_even_when_it_diverges(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_loop_deterministic_with_and_without_recording(tmp_path: Path) -> None:
     scenario = load_scenario(PAPER, ["duration_s=2.0"])
-    from quadtrack.recording import RerunRecorder
+    from quadtrack.loop.recording import RerunRecorder
 
     a, oa = build(scenario).run()
     b, ob = build(scenario).run(RerunRecorder(tmp_path / "x.rrd", "x"))
@@ -189,7 +189,7 @@ def test_version_and_help(capsys) -> None:
 
 
 def test_covariance_ellipsoids_point_along_the_principal_axes() -> None:
-    from quadtrack.recording import ellipsoid_axes
+    from quadtrack.loop.recording import ellipsoid_axes
 
     angle = np.radians(30.0)
     rot = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])

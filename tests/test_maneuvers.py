@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.car import CarConfig, CarProgram, ProgramSegment, RandomDriver, UnicycleCar
+from quadtrack.components.unicycle import CarConfig, CarProgram, ProgramSegment, RandomDriver, UnicycleCar
 from quadtrack.contracts import CarEstimate, CarLimits
 from quadtrack.errors import ConfigError
 from quadtrack.estimation.estimator import EstimatorConfig

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadtrack.loop import Outcome, Trace
-from quadtrack.metrics import (
+from quadtrack.loop.closed_loop import Outcome, Trace
+from quadtrack.loop.metrics import (
     SETTLE_M,
     Algorithm,
     Grasp,
@@ -108,7 +108,7 @@ def test_failed_record_has_every_contract_key_and_nulls() -> None:
 
 def test_readme_metrics_table_is_the_contract() -> None:
     """The README's table is made from the typed contract (regenerate it with
-    ``python -c 'from quadtrack.metrics import contract_table; print(contract_table())'``)."""
+    ``python -c 'from quadtrack.loop.metrics import contract_table; print(contract_table())'``)."""
     assert contract_table() in README
     documented = set(re.findall(r"^\| `([a-z_.0-9]+)` \|", contract_table(), re.MULTILINE))
     landing = Landing(
@@ -145,7 +145,7 @@ def test_readme_metrics_table_is_the_contract() -> None:
 def test_anees_of_a_consistent_filter_and_of_an_overconfident_one() -> None:
     """NEES drawn as chi-square with 3 dof (a consistent filter) average to 3 with about 95 % of the steps inside
     the interval; a filter whose covariance is 4 times too small is caught."""
-    from quadtrack.bench import consistency
+    from quadtrack.tools.bench import consistency
 
     rng = np.random.default_rng(0)
     runs = [rng.chisquare(3, 4000) for _ in range(5)]

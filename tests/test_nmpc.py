@@ -10,18 +10,18 @@ import mujoco
 import numpy as np
 import pytest
 
-from quadtrack.cli import main
 from quadtrack.contracts import FlightState, Reference
-from quadtrack.control.model import HoverModel
+from quadtrack.control.linear_model import HoverModel
 from quadtrack.control.mpc import MPCConfig
 from quadtrack.control.nmpc import NMPCController, NMPCParams, RigidBodyModel
 from quadtrack.control.qp import OSQPSettings
-from quadtrack.factory import build
 from quadtrack.geometry import rpy_to_quat
-from quadtrack.metrics import compute
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import compute
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world import AirframeChanges, World, load_model, read_airframe
+from quadtrack.tools.cli import main
+from quadtrack.world.scene import AirframeChanges, World, load_model, read_airframe
 
 DT = 0.02
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from quadtrack.errors import ConfigError
-from quadtrack.factory import build
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS, SCENE_XML
 from quadtrack.scenario import load_scenario
-from quadtrack.world import VISUAL_GROUP, World, load_model, remove_gripper
+from quadtrack.world.scene import VISUAL_GROUP, World, load_model, remove_gripper
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "straight_1.25.yaml"
 # a deck 1 m long (along the road, world x), 3 m wide, 10 cm thick, 0.70-0.80 m up: between the car's roof
@@ -66,8 +66,8 @@ def test_without_occluders_the_model_is_the_scenes() -> None:
 @pytest.mark.slow
 def test_the_rendered_camera_loses_the_marker_under_the_bridge() -> None:
     pytest.importorskip("cv2")
-    from quadtrack.factory import build
-    from quadtrack.vision import RenderedCamera
+    from quadtrack.components.rendered import RenderedCamera
+    from quadtrack.loop.build import build
 
     def seen(camera: RenderedCamera, world: World, x_m: float) -> bool:
         """The quad right above the car at ``x_m`` on the road: does a frame find the marker?"""
@@ -116,7 +116,7 @@ def test_the_recording_draws_the_occluders(tmp_path: Path, monkeypatch) -> None:
     size; a scene without one draws nothing there."""
     import rerun as rr
 
-    from quadtrack.recording import RerunRecorder
+    from quadtrack.loop.recording import RerunRecorder
 
     logged: list[tuple[str, object]] = []
     log = rr.RecordingStream.log

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from quadtrack.cli import main, run_name
 from quadtrack.paths import SCENARIOS
+from quadtrack.tools.cli import main, run_name
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 
@@ -202,7 +202,7 @@ def test_view_without_a_display_and_the_web_viewer(tmp_path: Path, capsys, monke
 
 @pytest.mark.slow
 def test_figures_small_multiples_and_the_worst_trial(tmp_path: Path) -> None:
-    from quadtrack.figures import ErrorCurves, tracking_error_figure
+    from quadtrack.tools.figures import ErrorCurves, tracking_error_figure
 
     t = np.arange(100) * 0.1
 

@@ -22,12 +22,12 @@ import pytest
 import yaml
 
 from quadtrack import plugins
-from quadtrack.cli import main, run_name
 from quadtrack.errors import ConfigError
-from quadtrack.factory import build
-from quadtrack.metrics import scenario_metrics
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.scenario import load_scenario
-from quadtrack.world import load_model, read_airframe
+from quadtrack.tools.cli import main, run_name
+from quadtrack.world.scene import load_model, read_airframe
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper" / "straight_1.25.yaml"

@@ -16,14 +16,14 @@ import scipy.sparse as sp
 
 from quadtrack.contracts import Reference
 from quadtrack.control import qp
-from quadtrack.control.model import POS, STATE_DIM, YAW
+from quadtrack.control.linear_model import POS, STATE_DIM, YAW
 from quadtrack.control.mpc import LinearMPC, MPCConfig
 from quadtrack.errors import ConfigError
-from quadtrack.factory import build
-from quadtrack.metrics import compute
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import compute
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world import load_model, read_airframe
+from quadtrack.world.scene import load_model, read_airframe
 
 BACKENDS = [
     pytest.param(name, marks=pytest.mark.skipif(not qp.installed(name), reason=f"{name} is not installed"))
@@ -174,7 +174,7 @@ def test_a_solver_not_installed_is_one_clear_line_at_load(
     with pytest.raises(ConfigError) as err:
         load_scenario(PAPER, [f"mpc.solver={name}"])
     assert err.value.problems == [("mpc.solver", message)]
-    from quadtrack.cli import main
+    from quadtrack.tools.cli import main
 
     assert main(["run", str(PAPER), "--no-rrd", "--set", f"mpc.solver={name}"]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
@@ -195,7 +195,7 @@ def test_the_optional_solvers_are_imported_only_when_chosen() -> None:
         "import sys\n"
         "from quadtrack.control.mpc import LinearMPC, MPCConfig\n"
         "from quadtrack.scenario import load_scenario\n"
-        "from quadtrack.world import load_model, read_airframe\n"
+        "from quadtrack.world.scene import load_model, read_airframe\n"
         f"load_scenario({str(PAPER)!r})\n"
         "LinearMPC(read_airframe(load_model(500)), MPCConfig(), 0.02)\n"
         "print(sorted(m for m in ('daqp', 'proxsuite') if m in sys.modules))\n"

@@ -11,7 +11,15 @@ import pytest
 import scipy.linalg
 import scipy.signal
 
-from quadtrack.aero import (
+from quadtrack.components.state import SensingConfig, StateSensor
+from quadtrack.control.allocation import Allocator
+from quadtrack.control.linear_model import LAG, POS, RATE, VEL, discretize, hover_continuous
+from quadtrack.geometry import FloatArray, rpy_to_quat, yaw_to_quat
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import compute
+from quadtrack.paths import SCENARIOS
+from quadtrack.scenario import load_scenario
+from quadtrack.world.aero import (
     DRYDEN_STATIONARY,
     FIRST_ORDER_OUT,
     SECOND_ORDER_OUT,
@@ -21,15 +29,7 @@ from quadtrack.aero import (
     dryden_psd,
     dryden_step_matrices,
 )
-from quadtrack.control.allocation import Allocator
-from quadtrack.control.model import LAG, POS, RATE, VEL, discretize, hover_continuous
-from quadtrack.factory import build
-from quadtrack.geometry import FloatArray, rpy_to_quat, yaw_to_quat
-from quadtrack.metrics import compute
-from quadtrack.paths import SCENARIOS
-from quadtrack.scenario import load_scenario
-from quadtrack.sensing import SensingConfig, StateSensor
-from quadtrack.world import AirframeChanges, World, load_model, read_airframe
+from quadtrack.world.scene import AirframeChanges, World, load_model, read_airframe
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 
@@ -327,7 +327,7 @@ def test_the_estimate_is_consistent_in_the_quads_own_frame_not_the_worlds() -> N
     """In the realistic world the car is estimated where the quad's drifting state places it: its NEES against the
     world truth counts the quad's drift, its NEES in the quad's own frame (``pos_nees_steady_own``, the truth moved
     by the state sensor's drift, a trace column) is about the 3 of a consistent 3-dof estimate."""
-    from quadtrack.metrics import scenario_metrics
+    from quadtrack.loop.metrics import scenario_metrics
 
     scenario = load_scenario(SCENARIOS / "real" / "straight_1.25.yaml")
     trace, outcome = build(scenario).run()

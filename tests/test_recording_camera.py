@@ -1,4 +1,4 @@
-"""A rendered camera's pictures in the recording (quadtrack.recording, via ``quadtrack run``): each picture once,
+"""A rendered camera's pictures in the recording (quadtrack.loop.recording, via ``quadtrack run``): each picture once,
 with the marker found, its pose's axes projected with the camera's intrinsics, and the car the autopilot predicted
 projected with the camera's pose; the stored layout shows them in a 2D view."""
 
@@ -12,13 +12,13 @@ from rerun.chunk import RrdReader
 
 cv2 = pytest.importorskip("cv2")  # the [vision] extra
 
-from quadtrack import cli  # noqa: E402
-from quadtrack.factory import build  # noqa: E402
+from quadtrack.components.rendered import CameraPicture, intrinsics  # noqa: E402
 from quadtrack.geometry import quat_to_matrix  # noqa: E402
-from quadtrack.loop import Outcome, Trace  # noqa: E402
-from quadtrack.recording import AXIS_COLORS, CAMERA_VIEW, RerunRecorder  # noqa: E402
+from quadtrack.loop.build import build  # noqa: E402
+from quadtrack.loop.closed_loop import Outcome, Trace  # noqa: E402
+from quadtrack.loop.recording import AXIS_COLORS, CAMERA_VIEW, RerunRecorder  # noqa: E402
 from quadtrack.scenario import load_scenario  # noqa: E402
-from quadtrack.vision import CameraPicture, intrinsics  # noqa: E402
+from quadtrack.tools import cli  # noqa: E402
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "straight_1.25.yaml"
 CAMERA = "/world/quad/camera"

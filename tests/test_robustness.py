@@ -18,14 +18,14 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from quadtrack.cli import main
 from quadtrack.control.mpc import QPResult
 from quadtrack.errors import ConfigError
-from quadtrack.factory import build
 from quadtrack.geometry import rpy_to_quat
-from quadtrack.metrics import compute, scenario_metrics, tracking_error, write_atomic
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import compute, scenario_metrics, tracking_error, write_atomic
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario, validate
+from quadtrack.tools.cli import main
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
 BASE = yaml.safe_load(PAPER.read_text())
@@ -527,7 +527,7 @@ def test_same_seed_same_metrics_in_process_across_workers_and_with_recording(tmp
 
 @pytest.mark.slow
 def test_a_run_that_crashes_is_recorded_and_the_suite_goes_on(tmp_path: Path, monkeypatch, capsys) -> None:
-    import quadtrack.factory as factory_module
+    import quadtrack.loop.build as factory_module
 
     real_build = factory_module.build
 

@@ -8,10 +8,10 @@ import math
 
 import pytest
 
-from quadtrack import vehicles
+import quadtrack.world.vehicles as vehicles
 from quadtrack.errors import ConfigError
 from quadtrack.scenario import validate
-from quadtrack.world import describe, load_model, read_airframe
+from quadtrack.world.scene import describe, load_model, read_airframe
 
 REALISTIC_LANDING = {
     "seed": 0,

@@ -22,7 +22,7 @@ UNUSED = ("scipy.stats", "scipy.spatial", "scipy.ndimage")
 _RUN_THEN_REPORT = """
 import json, sys
 import numpy as np
-from quadtrack.cli import main
+from quadtrack.tools.cli import main
 code = main(sys.argv[1:])
 imported = sorted(sys.modules)
 import filterpy
@@ -55,7 +55,7 @@ def test_a_run_imports_no_scipy_stats_spatial_or_ndimage(tmp_path: Path) -> None
     assert report["code"] in (0, 1)  # 1: the run ended without settling, as a 0.2 s run does
     assert (tmp_path / "r.rrd").stat().st_size > 0
     imported = set(report["imported"])
-    assert {"quadtrack.estimation.filters", "filterpy.kalman", "quadtrack.recording"} <= imported
+    assert {"quadtrack.estimation.filters", "filterpy.kalman", "quadtrack.loop.recording"} <= imported
     assert not {m for m in imported for u in UNUSED if m == u or m.startswith(u + ".")}
     # filterpy whole, once asked for: its stats (the real logpdf, also behind the filters' own name) and
     # discrete_bayes

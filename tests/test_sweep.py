@@ -24,16 +24,16 @@ from pathlib import Path
 import pytest
 import yaml
 
-from quadtrack.cli import main
-from quadtrack.figures import pareto_front
-from quadtrack.metrics import Metrics, write_atomic
-from quadtrack.report import Stat
-from quadtrack.runner import Job, JobResult, RayExecutor, StopFlag, open_results, read_results, run_job
+from quadtrack.loop.metrics import Metrics, write_atomic
 from quadtrack.scenario import apply_overrides, load_scenario
-from quadtrack.sweep import (
-    Cell,
+from quadtrack.tools.cli import main
+from quadtrack.tools.figures import pareto_front
+from quadtrack.tools.report import Stat
+from quadtrack.tools.runner import Job, JobResult, RayExecutor, StopFlag, open_results, read_results, run_job
+from quadtrack.tools.sweep import (
     CellStats,
     Entry,
+    SweepCell,
     Tally,
     cell_stats,
     cells,
@@ -214,7 +214,7 @@ def test_a_bench_on_ray_without_ray_says_so_in_one_line(tmp_path: Path, capsys, 
 
 def test_the_cli_builds_without_ray_and_never_imports_it() -> None:
     code = (
-        "import sys\nsys.modules['ray'] = None\nfrom quadtrack.cli import build_parser\n"
+        "import sys\nsys.modules['ray'] = None\nfrom quadtrack.tools.cli import build_parser\n"
         "build_parser().parse_args(['sweep', 'x.yaml', '--jobs', '2'])\n"
         "print('ray' in sys.modules and sys.modules['ray'])\n"
     )
@@ -256,7 +256,7 @@ def _line(cell: str, scenario: str, seed: int, rmse: float | None, status: str =
 
 
 def test_cells_rank_by_steady_rmse_with_failing_cells_last() -> None:
-    a, b, c = (Cell((("p", v),)) for v in (1, 2, 3))
+    a, b, c = (SweepCell((("p", v),)) for v in (1, 2, 3))
     jobs = tuple(Job("s.yaml", (), seed, seed, "s", None) for seed in (0, 1))
     entries = [Entry(a, "s", jobs), Entry(b, "s", jobs), Entry(c, "s", jobs)]
     lines = [

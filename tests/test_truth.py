@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from quadtrack.car import CarProgram, ProgramSegment, UnicycleCar
+from quadtrack.components.unicycle import CarProgram, ProgramSegment, UnicycleCar
 from quadtrack.contracts import CarLimits
-from quadtrack.estimation.models import limited_inputs, unicycle_arc, unicycle_f
-from quadtrack.factory import build
+from quadtrack.estimation.motion_models import limited_inputs, unicycle_arc, unicycle_f
+from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.truth_motion import drive_inputs, eq3_step
+from quadtrack.world.car_motion import drive_inputs, eq3_step
 
 DT = 0.002  # the physics step
 

@@ -1,4 +1,4 @@
-"""The vector environment (``quadtrack.gym_env.TrackVecEnv`` over ``quadtrack.vec_env.Worlds``): N worlds, each
+"""The vector environment (``quadtrack.envs.track.TrackVecEnv`` over ``quadtrack.envs.vector.Worlds``): N worlds, each
 ``Track-v0``'s episode of its seed, bit for bit."""
 
 import warnings
@@ -8,8 +8,8 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
+from quadtrack.envs.track import ENV_ID, TrackEnv, TrackVecEnv  # noqa: E402
 from quadtrack.errors import ConfigError  # noqa: E402
-from quadtrack.gym_env import ENV_ID, TrackEnv, TrackVecEnv  # noqa: E402
 from quadtrack.paths import SCENARIOS  # noqa: E402
 
 PAPER = SCENARIOS / "paper" / "straight_1.25.yaml"
@@ -244,9 +244,9 @@ def test_check_env_still_passes_on_the_single_env() -> None:
 
 
 def test_the_camera_queue_keeps_each_worlds_frames_in_order_when_a_longer_latency_needs_more_room() -> None:
-    from quadtrack.camera import CameraConfig
-    from quadtrack.rates import Rates
-    from quadtrack.vec_env import Cameras
+    from quadtrack.components.shim import CameraConfig
+    from quadtrack.envs.vector import Cameras
+    from quadtrack.world.timing import Rates
 
     cameras = Cameras(2, Rates(500, 50, 10), 0.3)
     for i in range(2):

@@ -11,7 +11,7 @@ import pytest
 from test_autopilot import AIRFRAME  # the MJCF airframe's numbers, written out (no MuJoCo)
 
 from quadtrack.builtins import view_geometry
-from quadtrack.camera import Camera, CameraConfig, frame_variance
+from quadtrack.components.shim import Camera, CameraConfig, frame_variance
 from quadtrack.contracts import (
     CameraFrame,
     Mounting,
@@ -21,19 +21,19 @@ from quadtrack.contracts import (
     SensedTruth,
     StateMeasurement,
 )
-from quadtrack.control.autopilot import Autopilot, AutopilotConfig
+from quadtrack.control.autopilot import AutopilotConfig, QuadtrackAutopilot
+from quadtrack.control.linear_model import PITCH, POS, ROLL, STATE_DIM, VEL, YAW
 from quadtrack.control.lmpc import LMPCController
-from quadtrack.control.model import PITCH, POS, ROLL, STATE_DIM, VEL, YAW
 from quadtrack.control.mpc import LinearMPC, MPCConfig
-from quadtrack.estimation.estimator import CarEstimator, EstimatorConfig
+from quadtrack.estimation.estimator import EstimatorConfig, QuadtrackEstimator
 from quadtrack.estimation.predictor import ModelPredictor
-from quadtrack.factory import build
 from quadtrack.geometry import quat_to_matrix, rpy_to_quat
-from quadtrack.metrics import scenario_metrics
+from quadtrack.loop.build import build
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.paths import SCENARIOS
-from quadtrack.plant import Picture
-from quadtrack.rates import Rates
 from quadtrack.scenario import load_scenario
+from quadtrack.world.plant import Picture
+from quadtrack.world.timing import Rates
 
 DT = 0.02
 DOWN = ((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # assets/quadrotor.xml's quad_down: camera to body
@@ -174,11 +174,11 @@ def test_the_view_family_is_off_without_a_point_to_keep_in_view() -> None:
     np.testing.assert_allclose(on.solve(x, ref).wrench, off.solve(x, ref).wrench, atol=1e-3)
 
 
-def autopilot(**config: object) -> Autopilot:
+def autopilot(**config: object) -> QuadtrackAutopilot:
     controller = LMPCController(LinearMPC(AIRFRAME, MPCConfig(), DT))
-    return Autopilot(
+    return QuadtrackAutopilot(
         AutopilotConfig(**config),  # type: ignore[arg-type]
-        CarEstimator(EstimatorConfig(), DT),
+        QuadtrackEstimator(EstimatorConfig(), DT),
         ModelPredictor(),
         controller,
         AIRFRAME,
@@ -289,7 +289,7 @@ class _Frames:
 
 
 def test_losses_are_gaps_of_more_than_a_second_between_frames() -> None:
-    from quadtrack.metrics import losses
+    from quadtrack.loop.metrics import losses
 
     every = [round(0.1 * k, 3) for k in range(11)]  # 0 .. 1 s
     steady = _Frames(every + [round(1.0 + 0.1 * k, 3) for k in range(1, 40)], 4.9)

@@ -1,4 +1,4 @@
-"""The rendered camera (``camera.kind: rendered``, quadtrack.vision): the marker on the roof is OpenCV's, a
+"""The rendered camera (``camera.kind: rendered``, quadtrack.components.rendered): the marker on the roof is OpenCV's, a
 rendered frame at a known pose gives the car's true relative pose, a car out of view gives no frame, and a paper
 run flown on rendered frames tracks. Renders are few: a 640x480 frame costs ~40 ms here."""
 
@@ -12,13 +12,13 @@ import pytest
 
 cv2 = pytest.importorskip("cv2")
 
-from quadtrack import vision  # noqa: E402
+from quadtrack.components import rendered as vision  # noqa: E402
 from quadtrack.errors import ConfigError  # noqa: E402
-from quadtrack.factory import build  # noqa: E402
 from quadtrack.geometry import rpy_to_quat, wrap_angle  # noqa: E402
-from quadtrack.metrics import scenario_metrics  # noqa: E402
+from quadtrack.loop.build import build  # noqa: E402
+from quadtrack.loop.metrics import scenario_metrics  # noqa: E402
 from quadtrack.scenario import load_scenario  # noqa: E402
-from quadtrack.world import World, load_model  # noqa: E402
+from quadtrack.world.scene import World, load_model  # noqa: E402
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "straight_1.25.yaml"
 
@@ -126,7 +126,7 @@ def test_a_paper_run_on_rendered_frames_tracks() -> None:
 def test_the_recording_shows_the_marker_found(tmp_path: Path, monkeypatch) -> None:
     import rerun as rr
 
-    from quadtrack.recording import RerunRecorder
+    from quadtrack.loop.recording import RerunRecorder
 
     logged: list[tuple[str, str]] = []
     log = rr.RecordingStream.log

@@ -5,8 +5,8 @@ import pytest
 from quadtrack.control.allocation import Allocator
 from quadtrack.errors import ConfigError
 from quadtrack.paths import ASSETS
-from quadtrack.rates import Rates
-from quadtrack.world import ROTOR_ACTUATORS, World, describe, load_model, read_airframe
+from quadtrack.world.scene import ROTOR_ACTUATORS, World, describe, load_model, read_airframe
+from quadtrack.world.timing import Rates
 from tests.conftest import mujoco_warnings
 
 

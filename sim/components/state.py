@@ -17,9 +17,9 @@ from pydantic import Field
 
 from quadtrack.contracts import QuadTruth, SensedTruth, StateMeasurement, TraceColumn
 from quadtrack.geometry import wrap_angle
-from quadtrack.noise import GaussMarkov, LatencyQueue
 from quadtrack.section import NonNegative, Section
 from quadtrack.settings import Setting
+from quadtrack.world.noise import GaussMarkov, LatencyQueue
 
 
 class SensingConfig(Section):

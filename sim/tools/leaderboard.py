@@ -30,9 +30,7 @@ import json
 import math
 import os
 import re
-import signal
 import sys
-import time
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -40,10 +38,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from quadtrack.errors import ConfigError
-from quadtrack.report import Collected, Stat, lookup, stat, summary_markdown, table
+from quadtrack.tools.report import Collected, Stat, lookup, stat, table
 
 if TYPE_CHECKING:  # the runner's result type: not for --help
-    from quadtrack.runner import JobResult
+    from quadtrack.tools.runner import JobResult
 
 __all__ = [
     "COMPARE_MARKER",
@@ -56,7 +54,6 @@ __all__ = [
     "leaderboard_markdown",
     "load_compare",
     "read_runs",
-    "run_compare",
     "run_label",
     "run_suite",
     "suite_of",
@@ -267,7 +264,7 @@ def results_files(paths: Sequence[Path]) -> list[Path]:
 def read_runs(paths: Sequence[Path]) -> list[tuple[str, dict[str, Any]]]:
     """Every complete result line of the files ``paths`` name, with its combination's label (``run_label``, a
     compare's directory name for a run without one). Prints how many runs each file holds."""
-    from quadtrack.runner import read_results
+    from quadtrack.tools.runner import read_results
 
     runs: list[tuple[str, dict[str, Any]]] = []
     first: dict[tuple[str, str, Any], Path] = {}  # (combination, scenario, seed): the file that gave it first
@@ -463,7 +460,7 @@ def leaderboard_csv(board: Sequence[Cell]) -> str:
 def write_board(out: Path, board: Sequence[Cell], runs: Sequence[tuple[str, dict[str, Any]]] = ()) -> str:
     """Write ``out/leaderboard.md`` and ``out/leaderboard.csv`` and, from the ``runs`` tabulated, the figure
     ``out/leaderboard.png`` (none without a steady RMSE to draw); the markdown."""
-    from quadtrack.metrics import write_atomic
+    from quadtrack.loop.metrics import write_atomic
 
     text = leaderboard_markdown(board)
     out.mkdir(parents=True, exist_ok=True)
@@ -491,7 +488,7 @@ def write_figure(path: Path, board: Sequence[Cell], runs: Sequence[tuple[str, di
     if not any(values.values()):
         path.unlink(missing_ok=True)
         return None
-    from quadtrack.figures import leaderboard_figure
+    from quadtrack.tools.figures import leaderboard_figure
 
     suites = list(dict.fromkeys(c.suite for c in board))
     labels = list(dict.fromkeys(c.combination for c in board))
@@ -533,7 +530,7 @@ def _prefixes(dotted: str) -> list[str]:
 
 def check_export(path: Path, inputs: Sequence[Path] = ()) -> None:
     """Refuse an export path before anything runs."""
-    from quadtrack.cli import check_output
+    from quadtrack.paths import check_output
 
     if path.suffix not in EXPORT_SUFFIXES:
         raise ConfigError("the export's suffix picks its format: .csv or .parquet", source=str(path))
@@ -571,115 +568,6 @@ def export_runs(path: Path, runs: Sequence[tuple[str, dict[str, Any]]]) -> None:
     finally:
         tmp.unlink(missing_ok=True)
     print(f"export: {path} ({_count(len(rows), 'run')}, {len(columns)} columns)")
-
-
-# -- the compare ---------------------------------------------------------------------------------------------
-def run_compare(args: argparse.Namespace) -> int:
-    """``bench SUITES --compare FILE.yaml``: every combination on every scenario and trial, one executor for all
-    of them; each combination's results, summary and figures in ``OUT/LABEL/``, the leaderboard in ``OUT``, and
-    the gate per combination. The exit code."""
-    from quadtrack.bench import (
-        DEFAULT_OUT,
-        DEFAULT_TRIALS,
-        gate,
-        load_baseline,
-        plan,
-        prepare_out,
-        start_executor,
-        write_figures,
-    )
-    from quadtrack.metrics import write_atomic
-    from quadtrack.runner import StopFlag, close_results, open_results, run_all, write_line
-
-    source: Path = args.compare
-    if args.variants:
-        raise ConfigError(
-            "compares the combinations of its file: put variants there, not --variants", source=str(source)
-        )
-    for item in args.overrides:
-        if item.split("=", 1)[0].strip() in LABEL_KEYS:
-            raise ConfigError("each combination's runs are labelled by its name: no --set label= here", source="--set")
-    if not args.suites:
-        raise ConfigError("give the suites to run, or --results DIR to tabulate an earlier compare", source="--compare")
-    if args.require_all and args.check is None:
-        raise ConfigError("needs --check BASELINE.yaml", source="--require-all")
-    combos = load_compare(source)
-    args.trials = DEFAULT_TRIALS if args.trials is None else args.trials
-    out: Path = (DEFAULT_OUT / safe_stem(source)) if args.out is None else args.out
-    args.out = out
-    if args.export is not None:
-        check_export(args.export)
-    plan(args)  # the scenarios and --set as given: their own errors are theirs, not a combination's
-    key = label_key()
-    owner: dict[Any, int] = {}
-    jobs = []
-    for i, combo in enumerate(combos):
-        extra = [*combo.overrides, *([f"{key}={combo.label}"] if key else [])]
-        try:
-            mine = plan(args, extra, out / combo.label)
-        except ConfigError as exc:
-            raise attributed(exc, source, combo) from None
-        for job in mine:
-            owner[job] = i
-        jobs += mine
-    baseline = load_baseline(args.check) if args.check is not None else None
-    executor = start_executor(args)
-    try:
-        prepare_out(out, args.force)
-        write_atomic(out / COMPARE_MARKER, "".join(f"{c.label}\n" for c in combos))
-        for combo in combos:
-            prepare_out(out / combo.label, args.force)
-    except BaseException:
-        executor.close()
-        raise
-    collected: list[dict[str, Collected]] = [defaultdict(Collected) for _ in combos]
-    busy = [0.0 for _ in combos]  # each combination's own run time (its runs' seconds)
-    order = list(dict.fromkeys(j.label for j in jobs))
-    fds = [open_results(out / c.label / "results.jsonl", resume=False) for c in combos]
-    stop = StopFlag()
-    t0 = time.perf_counter()
-
-    def record(result: JobResult) -> str:
-        i = owner[result.job]
-        write_line(fds[i], with_suite(result))
-        collected[i][result.metrics["scenario"]].add(result)
-        busy[i] += result.seconds
-        return f"{combos[i].label}: {result.metrics['scenario']} seed {result.metrics['seed']}: {result.status}"
-
-    try:
-        run_all(executor, jobs, stop, record)
-    finally:
-        for fd in fds:
-            close_results(fd)
-        executor.close()
-    wall = time.perf_counter() - t0
-    interrupted = stop.signum is not None
-    runs: list[tuple[str, dict[str, Any]]] = []
-    for combo, theirs, own in zip(combos, collected, busy, strict=True):
-        where = out / combo.label
-        text = summary_markdown(order, theirs, wall, executor.workers, interrupted, own=own, combination=combo.label)
-        write_atomic(where / "summary.md", text)
-        figures = write_figures(order, theirs, where, min(executor.workers, os.cpu_count() or 1), combo.label)
-        count = sum(len(c.metrics) for c in theirs.values())
-        print(f"{combo.label}: {_count(count, 'run')}, {where / 'summary.md'}, {_count(len(figures), 'figure')}")
-        runs += [(combo.label, m) for scenario in order if scenario in theirs for m in theirs[scenario].metrics]
-    text = write_board(out, cells(runs, [c.label for c in combos]), runs)
-    print(text)
-    print(f"leaderboard: {_written(out)} ({len(runs)} runs in {wall:.1f} s)")
-    if args.export is not None:
-        export_runs(args.export, runs)
-    if interrupted:
-        how = "stopped by SIGTERM" if stop.signum == signal.SIGTERM else "interrupted"
-        print(f"\nquadtrack: bench {how}; {len(runs)} finished runs kept in {out}/*/results.jsonl", file=sys.stderr)
-        return 130 if stop.signum == signal.SIGINT else 1
-    errors = [(label, m) for label, m in runs if m["status"] == "error"]
-    for label, m in errors:
-        print(f"RUN FAILED: {label}: {m['scenario']} seed {m['seed']}: {m['reason']}", file=sys.stderr)
-    code = 1 if errors else 0
-    if baseline is not None:
-        groups = {c.label: dict(theirs) for c, theirs in zip(combos, collected, strict=True)}
-        code = max(code, gate(baseline, groups, args.check, args.require_all, compare=True))
-    return code
 
 
 def _written(out: Path) -> str:

@@ -109,7 +109,7 @@ class DragConfig(Section):
 
 class Occluder(Section):
     """A box that hides what is behind it from the rendered down camera (a bridge, a gantry, a tree's crown): a
-    static visual geom of the world, added at load time (``quadtrack.world.add_occluders``). It is drawn only:
+    static visual geom of the world, added at load time (``quadtrack.world.scene.add_occluders``). It is drawn only:
     nothing collides with it, so the car drives through it and a quad whose path crosses it flies through it."""
 
     centre_m: Annotated[Vector, Setting("m", "the box's centre, world frame")]

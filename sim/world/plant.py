@@ -20,8 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadtrack.aero import Air
-from quadtrack.camera import Camera, CameraStats
+from quadtrack.components.shim import Camera, CameraStats
 from quadtrack.contracts import (
     CameraFrame,
     CarModel,
@@ -32,8 +31,9 @@ from quadtrack.contracts import (
     StateMeasurement,
     TraceColumn,
 )
-from quadtrack.rates import Rates
-from quadtrack.world import SceneDescription, World, camera_fov_deg, car_marker, describe
+from quadtrack.world.aero import Air
+from quadtrack.world.scene import SceneDescription, World, camera_fov_deg, car_marker, describe
+from quadtrack.world.timing import Rates
 
 GEAR_SWITCH_N = 0.3  # a foot's contact switch closes above this normal force (a quarter of the weight is ~3 N)
 GRIPPER_SWITCH_N = 0.3  # the gripper's contact switch closes above this normal force on its pad

@@ -4,7 +4,7 @@
   first-order Gauss-Markov, or Ornstein-Uhlenbeck, process with stationary standard deviation sigma and
   correlation time tau), started from its stationary distribution. The quad's odometry drift, the random
   driver's inputs and the first-order gust model are this process (Dryden's gusts are second order across the
-  wind, ``quadtrack.aero``).
+  wind, ``quadtrack.world.aero``).
 - ``LatencyQueue``: messages stamped with their capture time, handed out once their delivery time has come.
 
 Nothing here knows MuJoCo or the autopilot.

@@ -1,6 +1,6 @@
 """Statistics and reports of result lines (the metrics contract), for ``quadtrack bench`` and ``quadtrack sweep``.
 
-``lookup`` reads a dotted key of a line; a ``Column`` is one metric of a table (title, dotted key, scale) and
+``lookup`` reads a dotted key of a line; a ``TableColumn`` is one metric of a table (title, dotted key, scale) and
 ``stat`` its mean and standard deviation over runs. ``Collected`` is what a bench keeps per scenario, and
 ``summary_markdown`` its ``summary.md``; ``consistency`` is the position ANEES of a scenario's trials. YAML inputs
 other than scenarios (a bench baseline, a sweep SPEC) are validated by ``load_model``.
@@ -20,9 +20,9 @@ from quadtrack.errors import ConfigError
 if TYPE_CHECKING:  # numpy, pydantic and the runner's result types: not for --help
     from pydantic import BaseModel
 
-    from quadtrack.figures import TopView
     from quadtrack.geometry import FloatArray
-    from quadtrack.runner import JobResult
+    from quadtrack.tools.figures import TopView
+    from quadtrack.tools.runner import JobResult
 
 M = TypeVar("M", bound="BaseModel")
 
@@ -42,7 +42,7 @@ def lookup(node: Any, key: str | Sequence[str]) -> Any:
 
 
 @dataclass(frozen=True)
-class Column:
+class TableColumn:
     """A metric of a table: its title, its dotted key in a result line and the scale to its unit."""
 
     title: str
@@ -145,26 +145,26 @@ def load_model(path: Path, model: type[M], what: str) -> M:
 
 # -- the bench's summary -------------------------------------------------------------------------------------
 SUMMARY_METRICS = (
-    Column("steady RMSE (cm)", "tracking.pos_rmse_steady_m", 100.0),
-    Column("steady max (cm)", "tracking.pos_err_max_steady_m", 100.0),
-    Column("settle (s)", "tracking.settle_time_s"),
-    Column("est. RMSE (cm)", "estimation.pos_rmse_m", 100.0),
-    Column("pred. RMSE (cm)", "prediction.pos_rmse_horizon_m", 100.0),
-    Column("solver p99 (ms)", "solver.solve_ms_p99"),
+    TableColumn("steady RMSE (cm)", "tracking.pos_rmse_steady_m", 100.0),
+    TableColumn("steady max (cm)", "tracking.pos_err_max_steady_m", 100.0),
+    TableColumn("settle (s)", "tracking.settle_time_s"),
+    TableColumn("est. RMSE (cm)", "estimation.pos_rmse_m", 100.0),
+    TableColumn("pred. RMSE (cm)", "prediction.pos_rmse_horizon_m", 100.0),
+    TableColumn("solver p99 (ms)", "solver.solve_ms_p99"),
 )
 LANDING_METRICS = (
-    Column("touchdown error (cm)", "landing.position_error_m", 100.0),
-    Column("sink speed (m/s)", "landing.vertical_speed_mps"),
-    Column("sideways speed (m/s)", "landing.horizontal_speed_mps"),
-    Column("touchdown (s)", "landing.touchdown_time_s"),
-    Column("stayed (s)", "landing.stayed_s"),
+    TableColumn("touchdown error (cm)", "landing.position_error_m", 100.0),
+    TableColumn("sink speed (m/s)", "landing.vertical_speed_mps"),
+    TableColumn("sideways speed (m/s)", "landing.horizontal_speed_mps"),
+    TableColumn("touchdown (s)", "landing.touchdown_time_s"),
+    TableColumn("stayed (s)", "landing.stayed_s"),
 )
 GRASP_METRICS = (
-    Column("lifted (m)", "grasp.lifted_m"),
-    Column("held (s)", "grasp.held_s"),
-    Column("closing error (cm)", "grasp.position_error_m", 100.0),
-    Column("closing speed (m/s)", "grasp.relative_speed_mps"),
-    Column("grasp (s)", "grasp.grasp_time_s"),
+    TableColumn("lifted (m)", "grasp.lifted_m"),
+    TableColumn("held (s)", "grasp.held_s"),
+    TableColumn("closing error (cm)", "grasp.position_error_m", 100.0),
+    TableColumn("closing speed (m/s)", "grasp.relative_speed_mps"),
+    TableColumn("grasp (s)", "grasp.grasp_time_s"),
 )
 
 
@@ -223,7 +223,7 @@ def consistency(nees_runs: list[FloatArray]) -> Consistency | None:
     import numpy as np
     from scipy.special import chdtri
 
-    from quadtrack.metrics import steady_start
+    from quadtrack.loop.metrics import steady_start
 
     if not nees_runs:
         return None

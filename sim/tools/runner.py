@@ -34,8 +34,8 @@ from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 from quadtrack.errors import ConfigError
 
 if TYPE_CHECKING:  # numpy and the figures' data types: not for --help
-    from quadtrack.figures import TopView
     from quadtrack.geometry import FloatArray
+    from quadtrack.tools.figures import TopView
 
 INSTALL_HINT = "{what} needs Ray, an optional extra: pip install -e '.[sweep]' (or pip install 'ray>=2.61,<3')"
 THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")  # one run per CPU: no BLAS threads
@@ -95,7 +95,7 @@ class JobResult:
 
 def failed(job: Job, reason: str, seconds: float, lost: bool = False) -> JobResult:
     """The result of a job that crashed (or whose worker died): ``"status": "error"``, the reason, null metrics."""
-    from quadtrack.metrics import Metrics
+    from quadtrack.loop.metrics import Metrics
 
     return JobResult(job, Metrics.failed(job.label, job.seed, reason, seconds).to_dict(), seconds, lost=lost)
 
@@ -103,9 +103,9 @@ def failed(job: Job, reason: str, seconds: float, lost: bool = False) -> JobResu
 def run_job(job: Job, traces: bool = True, progress: Callable[[], None] | None = None) -> JobResult:
     """One run, its metrics and (``traces``) what the figures need. Never raises: failures become results.
     ``progress`` is called as the run goes (at least every second of wall time while it steps)."""
-    from quadtrack import factory
-    from quadtrack.loop import NullRecorder, Recorder
-    from quadtrack.metrics import scenario_metrics
+    from quadtrack.loop import build as factory
+    from quadtrack.loop.closed_loop import NullRecorder, Recorder
+    from quadtrack.loop.metrics import scenario_metrics
     from quadtrack.scenario import load_scenario
 
     t0 = time.perf_counter()
@@ -116,7 +116,7 @@ def run_job(job: Job, traces: bool = True, progress: Callable[[], None] | None =
         parts = factory.build(scenario)
         recorder: Recorder = NullRecorder()
         if job.rrd is not None:
-            from quadtrack.recording import RerunRecorder
+            from quadtrack.loop.recording import RerunRecorder
 
             recorder = RerunRecorder(Path(job.rrd), f"{job.label}-seed{job.seed}")
         if progress is not None:
@@ -134,8 +134,8 @@ def run_job(job: Job, traces: bool = True, progress: Callable[[], None] | None =
 
 
 class Progress:
-    """A recorder that calls ``beat`` whenever the loop hands it rows (quadtrack.loop: at least every second of
-    wall time while the run steps), then passes everything on to ``inner``."""
+    """A recorder that calls ``beat`` whenever the loop hands it rows (quadtrack.loop.closed_loop: at least every second
+    of wall time while the run steps), then passes everything on to ``inner``."""
 
     def __init__(self, inner: Any, beat: Callable[[], None]) -> None:
         self.inner, self.beat = inner, beat
@@ -164,8 +164,8 @@ def run_traces(job: Job, trace: Any, camera_dt: float) -> RunTraces:
     """The error curve, the NEES and the top view (the frames applied, refused and lost) of a finished run."""
     import numpy as np
 
-    from quadtrack.figures import TopView
-    from quadtrack.metrics import position_nees, tracking_error, tracking_steps
+    from quadtrack.loop.metrics import position_nees, tracking_error, tracking_steps
+    from quadtrack.tools.figures import TopView
 
     norm = np.linalg.norm(tracking_error(trace), axis=1)
     valid = trace.view("est_valid")
@@ -207,7 +207,7 @@ def worker_init() -> None:
 
 def ray_task(job: Job, traces: bool, run_timeout_s: float | None = None) -> JobResult:
     """A Ray task: one run (the worker's one-time imports before the clock starts), watched (``watched_run``)."""
-    import quadtrack.factory  # noqa: F401  (MuJoCo and the rest, once per worker)
+    import quadtrack.loop.build  # noqa: F401  (MuJoCo and the rest, once per worker)
 
     single_threaded_math()
     return watched_run(job, traces, DEFAULT_RUN_TIMEOUT_S if run_timeout_s is None else run_timeout_s)
@@ -342,7 +342,7 @@ def serve(conn: Any, beat: Any, traces: bool) -> None:
     first (MuJoCo and the rest, once): they are not a run's time, nor a stall."""
     die_with_parent()
     worker_init()
-    import quadtrack.factory  # noqa: F401
+    import quadtrack.loop.build  # noqa: F401
 
     def progress() -> None:
         beat.value = time.monotonic()
@@ -362,7 +362,7 @@ class LocalPool:
     """Worker processes on this machine (one process per worker, a pipe each; also with one worker, so that a run
     that exits, crashes or hangs cannot take the bench with it). A worker that dies makes its run an ``error``
     with the exit code or signal as the reason and is replaced; a run whose worker reports no progress for
-    ``run_timeout_s`` (quadtrack.loop hands rows over at least every second) is killed and becomes an
+    ``run_timeout_s`` (quadtrack.loop.closed_loop hands rows over at least every second) is killed and becomes an
     ``error`` too. A stop ends the workers: SIGTERM, then SIGKILL after ``grace_s``."""
 
     def __init__(

@@ -10,8 +10,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from quadtrack import plugins
-from quadtrack.aero import Air
-from quadtrack.camera import Camera
+from quadtrack.components.shim import Camera
 from quadtrack.contracts import (
     Autopilot,
     CarContext,
@@ -27,10 +26,11 @@ from quadtrack.contracts import (
 )
 from quadtrack.control.allocation import Allocator
 from quadtrack.geometry import yaw_to_quat
-from quadtrack.loop import LoopConfig, Outcome, Recorder, Trace, run
-from quadtrack.plant import Plant
+from quadtrack.loop.closed_loop import LoopConfig, Outcome, Recorder, Trace, run
 from quadtrack.scenario import Scenario
-from quadtrack.world import AirframeChanges, World, camera_fov_deg, car_marker, load_model, read_airframe
+from quadtrack.world.aero import Air
+from quadtrack.world.plant import Plant
+from quadtrack.world.scene import AirframeChanges, World, camera_fov_deg, car_marker, load_model, read_airframe
 
 # A random drive is drawn this far past the run's end, so that a predictor given the car's future inputs
 # (estimator.inputs: known) has them over its whole horizon at the last step.
@@ -48,7 +48,7 @@ class Parts:
     algorithm: dict[str, Any]
 
     def run(self, recorder: Recorder | None = None) -> tuple[Trace, Outcome]:
-        """The closed loop on these parts (``quadtrack.loop.run``)."""
+        """The closed loop on these parts (``quadtrack.loop.closed_loop.run``)."""
         return run(self.plant, self.autopilot, self.config, recorder)
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from quadtrack.geometry import FloatArray
-from quadtrack.metrics import SETTLE_M, steady_start
+from quadtrack.loop.metrics import SETTLE_M, steady_start
 
 
 @dataclass(frozen=True, eq=False)

@@ -3,8 +3,8 @@
 Each finished run is appended to ``OUT/results.jsonl`` at once (one metrics object per line, the contract
 of ``quadtrack run --metrics``), so a stopped bench keeps everything it finished. At the end come
 ``summary.md`` (also printed), the figures, and the ``--check`` gate against a baseline of thresholds. With
-``--compare FILE.yaml`` the suites run once per algorithm combination of the file (``quadtrack.leaderboard``), each
-into its own ``OUT/LABEL/``, and a leaderboard compares them.
+``--compare FILE.yaml`` the suites run once per algorithm combination of the file (``quadtrack.tools.compare``),
+each into its own ``OUT/LABEL/``, and a leaderboard compares them.
 """
 
 from __future__ import annotations
@@ -23,11 +23,12 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field
 
 from quadtrack.errors import ConfigError
-from quadtrack.figures import ErrorCurves, Figure, draw
-from quadtrack.metrics import write_atomic
-from quadtrack.paths import unwritable
-from quadtrack.report import Collected, consistency, load_model, lookup, summary_markdown
-from quadtrack.runner import (
+from quadtrack.loop.metrics import write_atomic
+from quadtrack.paths import suite_files, unwritable
+from quadtrack.scenario import load_scenario, read_text
+from quadtrack.tools.figures import ErrorCurves, Figure, draw
+from quadtrack.tools.report import Collected, consistency, load_model, lookup, summary_markdown
+from quadtrack.tools.runner import (
     Executor,
     Job,
     JobResult,
@@ -41,7 +42,6 @@ from quadtrack.runner import (
     run_all,
     write_line,
 )
-from quadtrack.scenario import load_scenario, read_text
 
 __all__ = [
     "VARIANTS",
@@ -54,7 +54,6 @@ __all__ = [
     "plan",
     "prepare_out",
     "run_bench",
-    "suite_files",
 ]
 
 DEFAULT_TRIALS = 5
@@ -70,37 +69,6 @@ VARIANTS: dict[str, list[str]] = {
     "imm-cv-ct+model": ["estimator.kind=imm", "estimator.imm_modes=[cv, ct]"],
     "imm+polynomial": ["estimator.kind=imm", "predictor.kind=polynomial"],
 }
-
-
-def suite_files(suites: list[Path]) -> list[Path]:
-    """The scenario files of ``suites``, in order: a file as given; a directory's ``*.yaml``/``*.yml`` files and
-    those of its subfolders at any depth (``scenarios`` is every suite), a folder's own files first (by name), then
-    each subfolder's in turn (by name), so that a suite's scenarios stay together. Folders whose name starts with a
-    dot are not read. A file reached twice (``scenarios scenarios/paper``) counts once."""
-    files: list[Path] = []
-    seen: set[Path] = set()
-    for s in suites:
-        if s.is_dir():
-            found = sorted(
-                (p for p in s.rglob("*") if p.suffix in (".yaml", ".yml") and p.is_file() and not _hidden(p, s)),
-                key=lambda p: (p.parent.relative_to(s).parts, p.name),
-            )
-            if not found:
-                raise ConfigError("no scenario files (*.yaml) in this directory or its subfolders", source=str(s))
-        elif s.is_file():
-            found = [s]
-        else:
-            raise ConfigError("no such file or directory", source=str(s))
-        for f in found:
-            key = f.resolve()
-            if key not in seen:
-                seen.add(key)
-                files.append(f)
-    return files
-
-
-def _hidden(path: Path, root: Path) -> bool:
-    return any(part.startswith(".") for part in path.relative_to(root).parts)
 
 
 def plan(args: argparse.Namespace, combination: Sequence[str] = (), out: Path | None = None) -> list[Job]:
@@ -143,7 +111,7 @@ MARKER = ".quadtrack-bench"  # in an --out directory: a bench wrote it, so a lat
 def owned(out: Path) -> list[Path]:
     """The files and folders a bench writes into ``out``: a compare's too (its leaderboard and the combination
     directories it lists in its marker, those a bench wrote)."""
-    from quadtrack.leaderboard import COMPARE_MARKER, FIGURE, compare_labels
+    from quadtrack.tools.leaderboard import COMPARE_MARKER, FIGURE, compare_labels
 
     patterns = ["results.jsonl", "summary.md", "fig2_top_view_*.png", "fig3_tracking_error.png", "rrd", MARKER]
     patterns += ["leaderboard.md", "leaderboard.csv", FIGURE, COMPARE_MARKER]
@@ -182,10 +150,6 @@ def run_bench(args: argparse.Namespace) -> int:
     of an earlier bench; with ``--compare``, the leaderboard's bench."""
     if args.results is not None:
         return judge_results(args)
-    if args.compare is not None:
-        from quadtrack.leaderboard import run_compare
-
-        return run_compare(args)
     if not args.suites:
         raise ConfigError(
             "give the suites to run (directories or files), or --results DIR with --check to judge an earlier bench",
@@ -196,7 +160,7 @@ def run_bench(args: argparse.Namespace) -> int:
     args.trials = DEFAULT_TRIALS if args.trials is None else args.trials
     args.out = default_out(args) if args.out is None else args.out
     if args.export is not None:
-        from quadtrack.leaderboard import check_export
+        from quadtrack.tools.leaderboard import check_export
 
         check_export(args.export)
     jobs = plan(args)
@@ -215,7 +179,7 @@ def run_bench(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     fd = open_results(results_path, resume=False)
 
-    from quadtrack.leaderboard import with_suite
+    from quadtrack.tools.leaderboard import with_suite
 
     def record(result: JobResult) -> str:
         write_line(fd, with_suite(result))  # the line with its suite: the folder its scenario was read from
@@ -250,7 +214,7 @@ def run_bench(args: argparse.Namespace) -> int:
         print(f"RUN FAILED: {m['scenario']} seed {m['seed']}: {m['reason']}", file=sys.stderr)
     code = 1 if errors else 0  # a crash inside a run is a bug; a diverged run is a benchmark result
     if args.export is not None or baseline is not None:
-        from quadtrack.leaderboard import export_runs, grouped, run_label
+        from quadtrack.tools.leaderboard import export_runs, grouped, run_label
 
         labelled = [(run_label(m), m) for name in order if name in collected for m in collected[name].metrics]
         if args.export is not None:
@@ -353,7 +317,7 @@ def judge_results(args: argparse.Namespace) -> int:
     """``bench --results DIR|FILE...``, nothing run: the gate (``--check``) over earlier runs, the leaderboard of a
     compare file's combinations (``--compare``), the runs as CSV or Parquet (``--export``). The runs judged are
     those the files hold, each by its combination's thresholds."""
-    from quadtrack.leaderboard import check_export, export_runs, grouped, read_runs, tabulate_results
+    from quadtrack.tools.leaderboard import check_export, export_runs, grouped, read_runs, tabulate_results
 
     if args.check is None and args.compare is None and args.export is None:
         raise ConfigError(
@@ -402,7 +366,7 @@ def write_figures(
     ``workers`` local processes, each naming the algorithm combination (``combination``, else the runs' labels)."""
     import numpy as np
 
-    from quadtrack.leaderboard import combination_name
+    from quadtrack.tools.leaderboard import combination_name
 
     name = combination if combination is not None else combination_name(collected)
 

@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 
 from quadtrack.geometry import FloatArray
-from quadtrack.loop import Trace
-from quadtrack.world import CAMERA, SceneDescription, World, load_model
+from quadtrack.loop.closed_loop import Trace
+from quadtrack.world.scene import CAMERA, SceneDescription, World, load_model
 
 
 def render_frame(scene: SceneDescription, trace: Trace, step: int, size: tuple[int, int] = (540, 960)) -> FloatArray:

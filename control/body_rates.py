@@ -7,7 +7,7 @@ with the gyroscopic term of the rigid body cancelled,
     tau = J (K (omega_cmd - omega)) + omega x (J omega),
 
 J the principal inertia, K the proportional gains (1/s). With no other term it is a first-order response of
-time constant 1/K on each axis (the rotors' lag aside). ``quadtrack.gym_env``'s ``ctbr`` action mode flies it,
+time constant 1/K on each axis (the rotors' lag aside). ``quadtrack.envs.track``'s ``ctbr`` action mode flies it,
 the measured body rates fed back. The wrench goes to the rotors through ``quadtrack.control.allocation`` as any
 other command (clipped to each rotor's range).
 """

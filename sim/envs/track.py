@@ -1,24 +1,24 @@
 """quadtrack as a Gymnasium environment: ``quadtrack/Track-v0`` (``pip install -e ".[gym]"``).
 
     import gymnasium as gym
-    env = gym.make("quadtrack.gym_env:quadtrack/Track-v0", scenario="scenarios/paper/straight_1.25.yaml")
+    env = gym.make("quadtrack.envs.track:quadtrack/Track-v0", scenario="scenarios/paper/straight_1.25.yaml")
 
-(the ``module:`` prefix imports this module, which registers the id; after ``import quadtrack.gym_env`` the bare
+(the ``module:`` prefix imports this module, which registers the id; after ``import quadtrack.envs.track`` the bare
 ``"quadtrack/Track-v0"`` works too. Gymnasium 1.x has no plugin entry points, so an id registers on import.)
 
 One episode is one run of the scenario, stepped by the policy through the same loop ``quadtrack run`` uses
-(``quadtrack.loop.Stepper``): a step is one control period. ``TrackEnv``'s arguments:
+(``quadtrack.loop.closed_loop.Stepper``): a step is one control period. ``TrackEnv``'s arguments:
 
 - ``scenario``: a scenario file (or a loaded ``quadtrack.scenario.Scenario``), ``overrides`` its ``--set``-style
   ``dotted.key=value`` changes.
 - ``observation``: ``"sensors"``, what the autopilot sees: the state measurement, the latest camera frame and
   whether it arrived this step; ``"estimate"``, quadtrack's car estimate and predicted path besides the state
-  (the scenario's estimator and predictor, built as ``quadtrack.factory.build`` builds the autopilot's, fed the
+  (the scenario's estimator and predictor, built as ``quadtrack.loop.build.build`` builds the autopilot's, fed the
   frames). Both are flat float64 ``Box``es; ``env.unwrapped.fields`` names their slices (``FIELDS``).
   ``info["observation"]`` is the typed ``quadtrack.contracts.Observation`` of the step either way.
 - ``action``: ``"thrusts"``, four rotor thrusts normalized to [-1, 1] over each rotor's [thrust_min_n,
   thrust_max_n]; ``"ctbr"``, collective thrust normalized the same way over the rotors' summed range and body
-  rates (rad/s, within +-``max_rates_rps``) that ``quadtrack.control.rates`` turns into torques (gains
+  rates (rad/s, within +-``max_rates_rps``) that ``quadtrack.control.body_rates`` turns into torques (gains
   ``rate_gains``, measured rates fed back); ``"command"``, a ``quadtrack.contracts.Command`` sent unchanged, or
   the ``(Command, StepLog)`` pair an ``Autopilot.step`` returns, whose log then goes into the trace, the metrics
   and the recording as ``quadtrack run`` records its autopilot's (flown with quadtrack's own autopilot, the
@@ -38,7 +38,7 @@ One episode is one run of the scenario, stepped by the policy through the same l
   episode reset or closed before its end finishes as ``interrupted``.
 
 ``TrackVecEnv`` is the id's vector env (``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode=
-"vector_entry_point", scenario=...)``): N worlds in one process, stepped by ``quadtrack.vec_env.Worlds`` (the
+"vector_entry_point", scenario=...)``): N worlds in one process, stepped by ``quadtrack.envs.vector.Worlds`` (the
 ``sensors`` observation, the ``thrusts`` and ``ctbr`` actions; world i of seed s is ``TrackEnv``'s episode of seed s,
 bit for bit), with ``randomize`` to draw scenario keys per world at each reset.
 """
@@ -57,7 +57,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from quadtrack import factory
 from quadtrack.contracts import (
     CarEstimator,
     Command,
@@ -69,11 +68,12 @@ from quadtrack.contracts import (
     StepLog,
     no_lap,
 )
-from quadtrack.control.model import state_vector
-from quadtrack.control.rates import RateGains, ctbr_wrench
+from quadtrack.control.body_rates import RateGains, ctbr_wrench
+from quadtrack.control.linear_model import state_vector
 from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
-from quadtrack.loop import Recorder, Stepper, Trace
-from quadtrack.metrics import scenario_metrics
+from quadtrack.loop import build as factory
+from quadtrack.loop.closed_loop import Recorder, Stepper, Trace
+from quadtrack.loop.metrics import scenario_metrics
 from quadtrack.scenario import Scenario, load_scenario
 
 ENV_ID = "quadtrack/Track-v0"
@@ -274,7 +274,7 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         )
         recorder: Recorder | None = None
         if self.rrd is not None:
-            from quadtrack.recording import RerunRecorder
+            from quadtrack.loop.recording import RerunRecorder
 
             path = Path(self.rrd.format(seed=self._seed, episode=self._episode))
             recorder = RerunRecorder(path, f"{self.scenario.label}-seed{self._seed}")
@@ -312,7 +312,8 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
 
     @property
     def trace(self) -> Trace | None:
-        """The episode's trace (``quadtrack.loop.Trace``: what ``quadtrack run`` records), ``None`` before one."""
+        """The episode's trace (``quadtrack.loop.closed_loop.Trace``: what ``quadtrack run`` records), ``None``
+        before one."""
         return None if self._loop is None else self._loop.trace
 
     def metrics(self) -> dict[str, Any] | None:
@@ -480,11 +481,11 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
 
 
 class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
-    """N worlds of ``quadtrack/Track-v0`` in one process (``quadtrack.vec_env.Worlds`` steps them), made by
+    """N worlds of ``quadtrack/Track-v0`` in one process (``quadtrack.envs.vector.Worlds`` steps them), made by
     ``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point", scenario=...)``: the ``sensors``
     observation, the ``thrusts`` or ``ctbr`` action, ``TrackEnv``'s reward and ends. World i of ``reset(seed=s)``
     runs seed s + i, and its k-th next episode seed s + i + k N (without a seed: the scenario's seed for s).
-    ``randomize`` draws scenario keys per world at each reset (``quadtrack.vec_env``). Autoreset: ``NEXT_STEP``
+    ``randomize`` draws scenario keys per world at each reset (``quadtrack.envs.vector``). Autoreset: ``NEXT_STEP``
     (Gymnasium's default: the step after a world's episode ends returns its next episode's first observation,
     reward 0, neither terminated nor truncated) or ``SAME_STEP`` (reset at once; the last observation in
     ``info["final_obs"]``, its info in ``info["final_info"]``). ``info`` holds per world ``t``, ``seed``,
@@ -508,7 +509,7 @@ class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         nthread: int | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
-        from quadtrack.vec_env import Worlds
+        from quadtrack.envs.vector import Worlds
 
         if observation != "sensors":
             raise ValueError(f"the vector env's observation is 'sensors', got {observation!r}")
@@ -619,4 +620,6 @@ class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         super().close(**kwargs)
 
 
-gym.register(id=ENV_ID, entry_point="quadtrack.gym_env:TrackEnv", vector_entry_point="quadtrack.gym_env:TrackVecEnv")
+gym.register(
+    id=ENV_ID, entry_point="quadtrack.envs.track:TrackEnv", vector_entry_point="quadtrack.envs.track:TrackVecEnv"
+)

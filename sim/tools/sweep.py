@@ -2,8 +2,8 @@
 
 A SPEC (YAML, validated like scenarios) names scenario files, a number of trials and the settings to vary
 (dotted scenario keys): every combination of listed values (``grid``) or N random samples (``random``). One
-combination is a *cell*. Each cell runs every scenario for every trial as a ``quadtrack.runner.Job``, one Ray task
-per run (``quadtrack.runner.RayExecutor``) that carries the scenario's text and its overrides (no shared
+combination is a *cell*. Each cell runs every scenario for every trial as a ``quadtrack.tools.runner.Job``, one Ray task
+per run (``quadtrack.tools.runner.RayExecutor``) that carries the scenario's text and its overrides (no shared
 filesystem needed). A cell the scenario schema refuses on a scenario is recorded as skipped, once, with the reason.
 
 ``OUT/results.jsonl`` gets one complete line per finished run as it finishes (the metrics contract plus
@@ -32,8 +32,9 @@ from pydantic import Field, JsonValue, model_validator
 
 from quadtrack.errors import ConfigError
 from quadtrack.paths import unwritable
-from quadtrack.report import Column, Stat, load_model, lookup, not_ok, stat, table
-from quadtrack.runner import (
+from quadtrack.section import Finite, Positive, Section
+from quadtrack.tools.report import Stat, TableColumn, load_model, lookup, not_ok, stat, table
+from quadtrack.tools.runner import (
     Job,
     JobResult,
     RayExecutor,
@@ -45,7 +46,6 @@ from quadtrack.runner import (
     run_all,
     write_line,
 )
-from quadtrack.section import Finite, Positive, Section
 
 if TYPE_CHECKING:  # the scenario schema imports numpy, scipy and pydantic models: not for --help
     from quadtrack.scenario import Scenario
@@ -139,7 +139,7 @@ def yaml_text(value: Any) -> str:
 
 # -- cells and the plan ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class Cell:
+class SweepCell:
     """One combination of values: ``(dotted key, value)`` pairs in the SPEC's order."""
 
     params: tuple[tuple[str, JsonValue], ...]
@@ -153,15 +153,15 @@ class Cell:
         return dict(self.params)
 
 
-def cells(spec: SweepSpec) -> list[Cell]:
+def cells(spec: SweepSpec) -> list[SweepCell]:
     """Every combination of a grid, or the random search's samples (a repeated draw counts once)."""
     if spec.grid is not None:
         keys = list(spec.grid)
-        return [Cell(tuple(zip(keys, combo, strict=True))) for combo in itertools.product(*spec.grid.values())]
+        return [SweepCell(tuple(zip(keys, combo, strict=True))) for combo in itertools.product(*spec.grid.values())]
     assert spec.random is not None
     rng = random.Random(spec.random.seed)
     drawn = [
-        Cell(tuple((key, dist.sample(rng)) for key, dist in spec.random.params.items()))
+        SweepCell(tuple((key, dist.sample(rng)) for key, dist in spec.random.params.items()))
         for _ in range(spec.random.samples)
     ]
     return list({c.id: c for c in drawn}.values())
@@ -181,7 +181,7 @@ class Source:
 class Entry:
     """One cell on one scenario: its runs, or why the scenario schema refused the cell there."""
 
-    cell: Cell
+    cell: SweepCell
     label: str
     jobs: tuple[Job, ...]
     skipped: str | None = None
@@ -189,7 +189,7 @@ class Entry:
 
 def read_sources(spec: SweepSpec, spec_path: str) -> list[Source]:
     """Every scenario the SPEC names, read and validated; two files of one scenario name are refused."""
-    from quadtrack.bench import suite_files
+    from quadtrack.paths import suite_files
     from quadtrack.scenario import load_scenario, parse_yaml, read_text
 
     sources: list[Source] = []
@@ -213,7 +213,7 @@ class Plan:
     """Every cell on every scenario, and the cell of the scenarios' own values (None unless they all agree)."""
 
     entries: list[Entry]
-    current: Cell | None
+    current: SweepCell | None
 
 
 def plan(spec: SweepSpec, spec_path: str) -> Plan:
@@ -224,7 +224,7 @@ def plan(spec: SweepSpec, spec_path: str) -> Plan:
     return Plan(entries, current_cell(sources, spec.keys))
 
 
-def current_cell(sources: list[Source], keys: list[str]) -> Cell | None:
+def current_cell(sources: list[Source], keys: list[str]) -> SweepCell | None:
     """The values the scenarios fly without the sweep, as a cell, if every scenario has the same."""
     params = []
     for key in keys:
@@ -232,10 +232,10 @@ def current_cell(sources: list[Source], keys: list[str]) -> Cell | None:
         if values[0] is None or len({yaml_text(v) for v in values}) > 1:
             return None
         params.append((key, values[0]))
-    return Cell(tuple(params))
+    return SweepCell(tuple(params))
 
 
-def _entry(cell: Cell, source: Source, spec: SweepSpec, spec_path: str) -> Entry:
+def _entry(cell: SweepCell, source: Source, spec: SweepSpec, spec_path: str) -> Entry:
     from quadtrack.scenario import load_scenario
 
     # a list item (mpc.position_weight.0) of a list the file does not write starts from the default (apply_overrides)
@@ -257,7 +257,7 @@ def _entry(cell: Cell, source: Source, spec: SweepSpec, spec_path: str) -> Entry
     return Entry(cell, scenario.label, jobs)
 
 
-def _blamed_key(cell: Cell, field: str | None) -> str:
+def _blamed_key(cell: SweepCell, field: str | None) -> str:
     """The SPEC key a scenario error's field points into (the first key if none matches)."""
     keys = [k for k, _ in cell.params]
     for key in keys:
@@ -275,14 +275,14 @@ def line_key(line: dict[str, Any]) -> Key:
     return (line["cell"], line["scenario"], None if line["status"] == "skipped" else line["seed"])
 
 
-def run_line(metrics: dict[str, Any], cell: Cell) -> dict[str, Any]:
+def run_line(metrics: dict[str, Any], cell: SweepCell) -> dict[str, Any]:
     """A finished run's line: the metrics contract plus the cell's parameters and id."""
     return {**metrics, "params": cell.as_dict(), "cell": cell.id}
 
 
 def skip_line(entry: Entry) -> dict[str, Any]:
     """A skipped cell's line on one scenario: the reason, no metrics."""
-    from quadtrack.metrics import SCHEMA_VERSION
+    from quadtrack.loop.metrics import SCHEMA_VERSION
 
     return {
         "schema_version": SCHEMA_VERSION,
@@ -295,10 +295,10 @@ def skip_line(entry: Entry) -> dict[str, Any]:
 
 
 # -- summary and figures ---------------------------------------------------------------------------------------
-RMSE = Column("steady RMSE (cm)", "tracking.pos_rmse_steady_m", 100.0)
-STEADY_MAX = Column("steady max (cm)", "tracking.pos_err_max_steady_m", 100.0)
-P99 = Column("solver p99 (ms)", "solver.solve_ms_p99")
-NOT_SOLVED = Column("not solved", "solver.not_solved")
+RMSE = TableColumn("steady RMSE (cm)", "tracking.pos_rmse_steady_m", 100.0)
+STEADY_MAX = TableColumn("steady max (cm)", "tracking.pos_err_max_steady_m", 100.0)
+P99 = TableColumn("solver p99 (ms)", "solver.solve_ms_p99")
+NOT_SOLVED = TableColumn("not solved", "solver.not_solved")
 COLUMNS = (RMSE, STEADY_MAX, P99, NOT_SOLVED)
 
 
@@ -307,7 +307,7 @@ class CellStats:
     """A cell over all its scenarios and trials: run counts, the mean ± std of each of ``COLUMNS`` (scaled) and
     of steady RMSE per scenario, and the scenarios that skipped it."""
 
-    cell: Cell
+    cell: SweepCell
     planned: int
     runs: int
     ok: int
@@ -409,7 +409,7 @@ def _scenario_cell(c: CellStats, label: str) -> str:
 def write_figures(spec: SweepSpec, ranked: list[CellStats], out: Path, current: str | None) -> list[Path]:
     """The heat map of mean steady RMSE (a two-key grid: skipped cells grey, the best framed red, the scenarios'
     own values dashed) and the Pareto plot of steady RMSE against solver p99, for the cells that have numbers."""
-    from quadtrack.figures import Axis, heatmap_figure, pareto_figure
+    from quadtrack.tools.figures import Axis, heatmap_figure, pareto_figure
 
     paths: list[Path] = []
     if spec.grid is not None and len(spec.grid) == 2 and any(c.rmse is not None for c in ranked):
@@ -420,7 +420,7 @@ def write_figures(spec: SweepSpec, ranked: list[CellStats], out: Path, current: 
         grid = np.full((len(ys), len(xs)), np.nan)
         spot = None
         for i, j in itertools.product(range(len(ys)), range(len(xs))):
-            cell_id = Cell(((kx, xs[j]), (ky, ys[i]))).id
+            cell_id = SweepCell(((kx, xs[j]), (ky, ys[i]))).id
             c = by_id.get(cell_id)
             if c is not None and c.rmse is not None:
                 grid[i, j] = c.rmse.mean
@@ -543,7 +543,7 @@ def _announce(spec: SweepSpec, the_plan: Plan, work: int, where: str, done: int)
 
 def _finish(spec: SweepSpec, the_plan: Plan, tally: Tally, out: Path, wall: float, stop: StopFlag, workers: int) -> int:
     """Summary, figures and the timing line; the exit code (130 SIGINT, 1 SIGTERM or a failed run, else 0)."""
-    from quadtrack.metrics import write_atomic
+    from quadtrack.loop.metrics import write_atomic
 
     if stop.signum is not None:
         name = signal.Signals(stop.signum).name

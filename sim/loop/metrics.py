@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from quadtrack.contracts import PHASES
 from quadtrack.geometry import wrap_angles
-from quadtrack.loop import TRACKING, Outcome, Trace
+from quadtrack.loop.closed_loop import TRACKING, Outcome, Trace
 
 if TYPE_CHECKING:  # the metrics read a scenario's settings, not its schema
     from quadtrack.scenario import Scenario
@@ -98,7 +98,7 @@ class Estimation(_Part):
     )
 
 
-class Prediction(_Part):
+class PredictionScores(_Part):
     pos_rmse_horizon_m: float | None = _f(
         "m", "RMS error of the car position predicted for the end of the horizon, against where the car was then"
     )
@@ -239,7 +239,7 @@ class Metrics(_Part):
     realtime_factor: float | None = _f("", "simulated time over wall time")
     tracking: Tracking
     estimation: Estimation
-    prediction: Prediction
+    prediction: PredictionScores
     solver: Solver
     camera: CameraCounts
     actuation: Actuation = Field(default_factory=lambda: Actuation(clipped_steps=0))
@@ -282,7 +282,7 @@ class Metrics(_Part):
             realtime_factor=None,
             tracking=Tracking(**nulls),
             estimation=Estimation(pos_rmse_m=None, yaw_rmse_rad=None, speed_rmse_mps=None, pos_nees_steady=None),
-            prediction=Prediction(pos_rmse_horizon_m=None),
+            prediction=PredictionScores(pos_rmse_horizon_m=None),
             solver=Solver(solves=0, not_solved=0, solve_ms_median=None, solve_ms_p99=None, iters_max=0),
             camera=CameraCounts(measurements=0, dropped=0, rejected=0, reaccepted=0, outliers=0, outliers_rejected=0),
             stages_s={},
@@ -521,7 +521,7 @@ def compute(
             pos_nees_steady=_num(float(np.mean(nees))) if nees.size else None,
             pos_nees_steady_own=_num(float(np.mean(own))) if own.size else None,
         ),
-        prediction=Prediction(pos_rmse_horizon_m=_num(_rms(np.linalg.norm(pred_err, axis=1)))),
+        prediction=PredictionScores(pos_rmse_horizon_m=_num(_rms(np.linalg.norm(pred_err, axis=1)))),
         solver=Solver(
             solves=int(outcome.solves),
             not_solved=int(outcome.not_solved),

@@ -1,23 +1,23 @@
 """Many worlds of one scenario stepped together: the engine of the vector environment ``quadtrack/Track-v0``
-(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, ``quadtrack.gym_env.TrackVecEnv``). It
+(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, ``quadtrack.envs.track.TrackVecEnv``). It
 imports no Gymnasium: the env class there wraps it.
 
-Each world is what ``quadtrack.gym_env.TrackEnv`` steps in its ``sensors`` observation and ``thrusts`` / ``ctbr``
-action modes, computed over N worlds at once instead of by ``quadtrack.plant.Plant``:
+Each world is what ``quadtrack.envs.track.TrackEnv`` steps in its ``sensors`` observation and ``thrusts`` / ``ctbr``
+action modes, computed over N worlds at once instead of by ``quadtrack.world.plant.Plant``:
 
 - the physics of all N worlds is one ``mujoco.batch.Batch`` (one MjModel, a state row per world with its warm
   start, controls and applied forces: MuJoCo steps the rows in C on its thread pool, the GIL released, bit for bit
   as one MjData per world); collision detection is on in a world only while its quad is low enough to touch
   (``Plant.advance``'s rule), per world (``opt.disableflags`` expanded);
-- the car's truth (eq. 3, ``quadtrack.truth_motion.eq3_step``, with its limits and process noise) is numpy over N;
+- the car's truth (eq. 3, ``quadtrack.world.car_motion.eq3_step``, with its limits and process noise) is numpy over N;
   its body is placed, and eased onto the truth near the quad, as ``Plant.advance`` does;
-- the camera shim (``quadtrack.camera.Camera``: its rate, noise growing with the range, latency, dropouts,
+- the camera shim (``quadtrack.components.shim.Camera``: its rate, noise growing with the range, latency, dropouts,
   outliers, outages, view cone and frame) is ``Cameras``, numpy over N but for each world's random draws, taken
-  from its own stream in ``Camera``'s order; the air (``quadtrack.aero.Air``) is each world's own;
+  from its own stream in ``Camera``'s order; the air (``quadtrack.world.aero.Air``) is each world's own;
 - the observation vector, the reward, the limits (terminations) and the truncation at ``duration_s`` are numpy
   over N.
 
-Each world draws its random streams from its own seed as ``quadtrack.factory.build`` does (car, camera, driver,
+Each world draws its random streams from its own seed as ``quadtrack.loop.build.build`` does (car, camera, driver,
 air), and every array operation is the one the single env's code does, in its order, so world i with seed s is
 ``TrackEnv``'s episode of seed s to the last bit: the same observations, rewards, terminations and truncations
 (``tests/test_vec_env.py`` holds it). ``randomize`` maps dotted scenario keys to ranges
@@ -42,17 +42,17 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from quadtrack.aero import Air
-from quadtrack.camera import FIT_RANGE_M
+from quadtrack.components.shim import FIT_RANGE_M
 from quadtrack.contracts import UNLIMITED, QuadTruth
 from quadtrack.control.allocation import Allocator
-from quadtrack.control.rates import RateGains
+from quadtrack.control.body_rates import RateGains
 from quadtrack.errors import ConfigError
-from quadtrack.factory import HORIZON_MARGIN_S
 from quadtrack.geometry import quat_to_rpy
-from quadtrack.plant import CAR_EASE_S, GEAR_SWITCH_N
+from quadtrack.loop.build import HORIZON_MARGIN_S
 from quadtrack.scenario import Scenario, apply_overrides, read_yaml, validate
-from quadtrack.world import (
+from quadtrack.world.aero import Air
+from quadtrack.world.plant import CAR_EASE_S, GEAR_SWITCH_N
+from quadtrack.world.scene import (
     CAMERA,
     CAR_JOINTS,
     CAR_ROOF_SITE,
@@ -65,7 +65,7 @@ from quadtrack.world import (
     read_airframe,
 )
 
-_SERIES_BELOW_SQ = 1e-4  # quadtrack.truth_motion's switch between sinc's and g's series and closed forms
+_SERIES_BELOW_SQ = 1e-4  # quadtrack.world.car_motion's switch between sinc's and g's series and closed forms
 _CONTACT = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 _INSTABILITY = (
     int(mujoco.mjtWarning.mjWARN_BADQPOS),
@@ -73,7 +73,7 @@ _INSTABILITY = (
     int(mujoco.mjtWarning.mjWARN_BADQACC),
 )
 NOISE_PERIODS = 64  # the car's process noise is drawn this many control periods at a time (the same stream)
-SENSORS_SIZE = 21  # the ``sensors`` observation (quadtrack.gym_env.FIELDS)
+SENSORS_SIZE = 21  # the ``sensors`` observation (quadtrack.envs.track.FIELDS)
 
 
 @dataclass(frozen=True)
@@ -272,9 +272,9 @@ def wrap_angles_exact(angle: np.ndarray) -> np.ndarray:
 
 
 class Cameras:
-    """The camera shim (``quadtrack.camera.Camera``) of N worlds: its rate, random draws (each world's own stream,
-    in the order ``Camera._draw`` draws them), view cone, dropouts, outages, noise growing with the range, frame,
-    outliers and latency queue, as arrays."""
+    """The camera shim (``quadtrack.components.shim.Camera``) of N worlds: its rate, random draws (each world's own
+    stream, in the order ``Camera._draw`` draws them), view cone, dropouts, outages, noise growing with the range,
+    frame, outliers and latency queue, as arrays."""
 
     def __init__(self, n: int, rates: Any, marker_height_m: float) -> None:
         self.n = n

@@ -15,7 +15,7 @@ from quadtrack.geometry import FloatArray, tilt_cos
 from quadtrack.settings import Setting
 
 if TYPE_CHECKING:
-    from quadtrack.plant import Truth
+    from quadtrack.world.plant import Truth
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 (``quadtrack plugins``), built as a third party's are, ``plugin(context, params)``.
 
 The built-ins read their settings from their scenario sections (``car``, ``camera``, ``quad.sensing``) and take
-no ``params``; the ``replay`` car (``quadtrack.replay``) takes its track's path.
+no ``params``; the ``replay`` car (``quadtrack.components.replay``) takes its track's path.
 """
 
 from __future__ import annotations
@@ -13,22 +13,17 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from quadtrack.camera import Camera
-from quadtrack.car import UnicycleCar
+from quadtrack.components.shim import Camera
+from quadtrack.components.state import ExactStateSensor, StateSensor
+from quadtrack.components.unicycle import UnicycleCar
 from quadtrack.contracts import CarContext, FloatArray, SensedTruth, SensorContext, TraceColumn
-from quadtrack.noise import LatencyQueue
-from quadtrack.sensing import ExactStateSensor, StateSensor
-
-
-class NoParams(BaseModel):
-    """A built-in component's parameters: none (its settings are its scenario section's keys)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
+from quadtrack.plugins import NoParams
+from quadtrack.world.noise import LatencyQueue
 
 
 def unicycle(context: CarContext, params: Any = None) -> UnicycleCar:
-    """The paper's unicycle (eq. 3, ``quadtrack.car``), driven by ``car.program`` or ``car.random``, with
-    ``car.process_noise``; its random driver draws from the context's second stream."""
+    """The paper's unicycle (eq. 3, ``quadtrack.components.unicycle``), driven by ``car.program`` or ``car.random``,
+    with ``car.process_noise``; its random driver draws from the context's second stream."""
     car = context.scenario.car
     program = car.to_program(context.drive_s, context.control_dt, context.driver_rng)
     return UnicycleCar(
@@ -50,15 +45,15 @@ def state(context: SensorContext, params: Any = None) -> StateSensor | ExactStat
 
 
 def shim(context: SensorContext, params: Any = None) -> Camera:
-    """The camera shim (``quadtrack.camera``): the car's pose at the camera rate with the ``camera`` section's
+    """The camera shim (``quadtrack.components.shim``): the car's pose at the camera rate with the ``camera`` section's
     noise, latency, dropouts, outliers and view cone."""
     return Camera(context.scenario.camera, context.scenario.rates_hz.to_config(), context.rng, context.marker_height_m)
 
 
 def rendered(context: SensorContext, params: Any = None) -> Camera:
-    """The rendered down camera (``quadtrack.vision``): MuJoCo renders the picture, OpenCV finds the marker
+    """The rendered down camera (``quadtrack.components.rendered``): MuJoCo renders the picture, OpenCV finds the marker
     (the ``[vision]`` extra)."""
-    from quadtrack.vision import RenderedCamera
+    from quadtrack.components.rendered import RenderedCamera
 
     if context.world is None:
         raise ValueError("the rendered camera needs the simulated world (SensorContext.world)")

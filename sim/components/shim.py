@@ -1,6 +1,6 @@
 """The camera-rate sensor: the shim, noisy, sparse, optionally late, dropped or out of view (a ``Sensor`` of the
 plant, ``quadtrack.contracts``); ``kind: rendered`` is MuJoCo's picture of the down camera and a fiducial
-detector (``quadtrack.vision``, the ``[vision]`` extra), with the same timing, dropouts and outages."""
+detector (``quadtrack.components.rendered``, the ``[vision]`` extra), with the same timing, dropouts and outages."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ from pydantic import Field, field_validator, model_validator
 
 from quadtrack.contracts import FloatArray, SensedTruth
 from quadtrack.geometry import wrap_angle
-from quadtrack.noise import LatencyQueue
-from quadtrack.rates import Rates
 from quadtrack.section import NonNegative, Probability, Section
 from quadtrack.settings import Setting
+from quadtrack.world.noise import LatencyQueue
+from quadtrack.world.timing import Rates
 
 MEAS_POS = slice(0, 3)
 MEAS_YAW = 3
@@ -54,8 +54,9 @@ class CameraConfig(Section):
             quad camera's frame and its heading relative to the quad's, plus noise, which the autopilot turns into
             a world pose with its own state estimate (a real camera sees the car relative to itself).
         kind: ``shim``: the truth plus noise (the options above); ``rendered``: MuJoCo renders the ``quad_down``
-            camera at the camera rate and ``quadtrack.vision`` finds the AprilTag on the car's roof and solves its
-            pose (``frame`` is then ``body``; ``noise`` is only the estimator's assumed R, the image is the noise).
+            camera at the camera rate and ``quadtrack.components.rendered`` finds the AprilTag on the car's roof and
+            solves its pose (``frame`` is then ``body``; ``noise`` is only the estimator's assumed R, the image is
+            the noise).
         resolution_px: the rendered image's width and height.
         fov_deg: the rendered camera's vertical field of view; ``None``: the MJCF camera's ``fovy``.
         exposure_s: the rendered camera's shutter time; above 0 the frame averages sub-frame renders over it

@@ -14,7 +14,7 @@ A marker out of the image (any corner), too small (a side under ``MIN_MARKER_PX`
 whose pose does not reproject onto its corners (``MAX_REPROJECTION_PX``) gives no frame. Nothing here reads the
 truth: a frame is what the picture shows, with the camera's own calibration (its intrinsics and its mount on the
 quad). Each frame carries the covariance of the noise model ``benchmarks/vision_error.py`` fitted (sd growing with
-the square of the range the camera measured: ``quadtrack.camera.frame_variance``).
+the square of the range the camera measured: ``quadtrack.components.shim.frame_variance``).
 
 The heading relative to the quad's is ``yaw_car - yaw_quad`` (ZYX yaw) from the marker's full orientation: the
 car drives flat, so the quad's rotation is ``Rz(yaw_car)`` times the inverse of the car's rotation seen from the
@@ -31,11 +31,11 @@ import cv2
 import mujoco
 import numpy as np
 
-from quadtrack.camera import MEAS_DIM, MEAS_POS, MEAS_YAW, Camera, CameraConfig, Measurement, frame_variance
+from quadtrack.components.shim import MEAS_DIM, MEAS_POS, MEAS_YAW, Camera, CameraConfig, Measurement, frame_variance
 from quadtrack.contracts import FloatArray, SensedTruth
 from quadtrack.geometry import quat_to_matrix
-from quadtrack.rates import Rates
-from quadtrack.world import CAMERA, CAR_MARKER, MARKER_BLACK_FRACTION, World, car_marker
+from quadtrack.world.scene import CAMERA, CAR_MARKER, MARKER_BLACK_FRACTION, World, car_marker
+from quadtrack.world.timing import Rates
 
 DICTIONARY = cv2.aruco.DICT_APRILTAG_36h11
 MARKER_ID = 0
@@ -401,7 +401,7 @@ class RenderedCamera(Camera):
 
     def last_picture(self) -> CameraPicture | None:
         """The last frame rendered and the marker found in it: an ``image_source`` of
-        ``quadtrack.recording.RerunRecorder``, which draws the marker's outline, corners and id over it."""
+        ``quadtrack.loop.recording.RerunRecorder``, which draws the marker's outline, corners and id over it."""
         return self.picture
 
     def close(self) -> None:

@@ -21,15 +21,15 @@ import numpy as np
 
 from quadtrack.contracts import PHASES, Autopilot, Command, FloatArray, Observation, StepLog, TraceColumn
 from quadtrack.control.allocation import Allocator
-from quadtrack.limits import Limits
 from quadtrack.plugins import PluginFault
-from quadtrack.rates import Rates
+from quadtrack.world.limits import Limits
+from quadtrack.world.timing import Rates
 
 if TYPE_CHECKING:  # the loop only passes these along; importing them would pull in MuJoCo for the metrics
-    from quadtrack.plant import Plant, Truth
-    from quadtrack.world import SceneDescription
+    from quadtrack.world.plant import Plant, Truth
+    from quadtrack.world.scene import SceneDescription
 
-# behind: it fell too far behind (quadtrack.limits); error: the autopilot raised or commanded something no rotor
+# behind: it fell too far behind (quadtrack.world.limits); error: the autopilot raised or commanded something no rotor
 # can be sent (its step is not applied, the run ends and keeps its outputs)
 Status = Literal["ok", "diverged", "behind", "interrupted", "error"]
 # Wall time of each part of a control step: the plant's physics and sensors ("camera": the observation), the
@@ -352,7 +352,7 @@ class Outcome:
 class Recorder(Protocol):
     """Streams a run as it goes: ``begin`` before the first step, ``write`` for each block of finished rows
     [start, stop) (at most ``BLOCK_ROWS``, each block's rows still in the trace), ``end`` once, whatever the
-    status. ``quadtrack.recording`` writes Rerun files."""
+    status. ``quadtrack.loop.recording`` writes Rerun files."""
 
     @property
     def wants_images(self) -> bool:
@@ -386,7 +386,7 @@ class NullRecorder:
 
 class Stepper:
     """The closed loop one control step at a time, driven from outside: ``run`` drives it with an autopilot,
-    ``quadtrack.gym_env`` with a policy. Each step ``observe`` checks the truth against the limits and returns
+    ``quadtrack.envs.track`` with a policy. Each step ``observe`` checks the truth against the limits and returns
     the autopilot's observation (``None``: the run is over, ``status`` says why), then ``apply`` sends a command
     and logs the step; ``finish`` once at the end (whatever the status) writes the rest to the recorder and
     returns the ``Outcome``. ``stop`` ends the run early (``error``, ``interrupted``). The recorder's ``begin``

@@ -19,8 +19,8 @@ from quadtrack.geometry import FloatArray, quat_to_matrix, quat_to_rpy, wrap_ang
 from quadtrack.paths import SCENE_XML
 
 if TYPE_CHECKING:
-    from quadtrack.aero import Occluder
-    from quadtrack.car import PayloadConfig
+    from quadtrack.components.unicycle import PayloadConfig
+    from quadtrack.world.aero import Occluder
 
 # MuJoCo's free joint: qpos = [position (3), quaternion wxyz (4)], qvel = [linear velocity in the world
 # frame (3), angular velocity in the body frame (3)].
@@ -36,7 +36,7 @@ QUAD_GEAR = ("quad_foot_fl", "quad_foot_fr", "quad_foot_rr", "quad_foot_rl")  # 
 GEAR_TOUCH = ("quad_touch_fl", "quad_touch_fr", "quad_touch_rr", "quad_touch_rl")  # the feet's touch sensors
 CAR_ROOF_SITE = "car_roof"  # on top of the car's roof: the height the MPC's floor is measured from
 CAMERA = "quad_down"
-CAR_MARKER = "car_marker"  # the visual geom on the car's roof that carries its fiducial (quadtrack.vision)
+CAR_MARKER = "car_marker"  # the visual geom on the car's roof that carries its fiducial (quadtrack.components.rendered)
 MARKER_BLACK_FRACTION = 0.8  # the fiducial's black square spans 8 of the geom's 10 cells (a white cell around)
 ROTOR_ACTUATORS = ("thrust_front_left", "thrust_front_right", "thrust_rear_right", "thrust_rear_left")
 GRIPPER_BODY = "quad_gripper"  # the gripper's pad (a massless body welded under the quad), its geom and switch site

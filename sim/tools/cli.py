@@ -21,6 +21,7 @@ from typing import Any
 
 from quadtrack import __version__
 from quadtrack.errors import ConfigError
+from quadtrack.paths import check_output, same_file
 
 EXIT_OK, EXIT_STATUS, EXIT_INPUT = 0, 1, 2
 EXIT_PIPE = 141  # 128 + SIGPIPE: stdout was closed by its reader (quadtrack schema | head)
@@ -263,29 +264,6 @@ def _error(message: str) -> int:
     return EXIT_INPUT
 
 
-def _same_file(a: Path, b: Path) -> bool:
-    try:
-        return a.resolve() == b.resolve()
-    except OSError:
-        return False
-
-
-def check_output(path: Path, what: str, inputs: Sequence[Path], suffix: str | None = None) -> None:
-    """Refuse an output path before anything runs: the input itself, a directory, a wrong suffix, or a place
-    that cannot be written."""
-    if any(_same_file(path, i) for i in inputs):
-        raise ConfigError(f"refusing to overwrite the input with the {what}", source=str(path))
-    if path.is_dir():
-        raise ConfigError(f"is a directory; give a file name for the {what}", source=str(path))
-    if suffix is not None and path.suffix != suffix:
-        raise ConfigError(f"a {what} path must end in {suffix}", source=str(path))
-    from quadtrack.paths import unwritable
-
-    why = unwritable(path.parent)  # a file made and removed there: /proc and read-only mounts fail it
-    if why is not None:
-        raise ConfigError(f"cannot write the {what} here ({why})", source=str(path))
-
-
 def run_name(label: str, seed: int, overrides: Sequence[str], algorithm: str = "default") -> str:
     """The default name of a run's outputs: the scenario, the algorithm combination unless it is the default,
     a short hash of any --set overrides (a modified scenario is a different run and must not overwrite the
@@ -298,9 +276,9 @@ def run_name(label: str, seed: int, overrides: Sequence[str], algorithm: str = "
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from quadtrack.factory import build
-    from quadtrack.loop import NullRecorder, finishing, stoppable
-    from quadtrack.metrics import scenario_metrics, write_json
+    from quadtrack.loop.build import build
+    from quadtrack.loop.closed_loop import NullRecorder, finishing, stoppable
+    from quadtrack.loop.metrics import scenario_metrics, write_json
     from quadtrack.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.overrides, args.seed)
@@ -316,12 +294,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     parts = build(scenario)
     recorder: Any = NullRecorder()
     if rrd is not None:
-        from quadtrack.recording import RerunRecorder
+        from quadtrack.loop.recording import RerunRecorder
 
         # a rendered camera's pictures (and the marker found in them) are recorded as they are: no second render
         images = getattr(parts.plant.camera, "last_picture", None)
         if images is None and args.camera_images:
-            from quadtrack.render import DownCamera
+            from quadtrack.loop.render import DownCamera
 
             images = DownCamera(parts.plant.world)
         recorder = RerunRecorder(rrd, name, image_source=images)
@@ -490,7 +468,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     url = f"http://{shown}:{web}/?url=rerun%2Bhttp%3A%2F%2F{shown}%3A{grpc}%2Fproxy"
     print(f"{path}: open {url}", flush=True)
     print(f"(listening on {host} only, ports {web} and {grpc}; Ctrl-C stops it)", flush=True)
-    from quadtrack.loop import stoppable
+    from quadtrack.loop.closed_loop import stoppable
 
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
@@ -505,8 +483,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from quadtrack.factory import build
-    from quadtrack.render import render_frame, save_png
+    from quadtrack.loop.build import build
+    from quadtrack.loop.render import render_frame, save_png
     from quadtrack.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.overrides)
@@ -543,7 +521,7 @@ def cmd_schema(_: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from quadtrack.bench import suite_files
+    from quadtrack.paths import suite_files
     from quadtrack.scenario import load_scenario
 
     failed = 0
@@ -551,7 +529,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     files: list[Path] = []
     for given in args.scenarios:  # a missing file or an empty folder is one error: the others are still checked
         try:
-            files += [f for f in suite_files([given]) if all(not _same_file(f, other) for other in files)]
+            files += [f for f in suite_files([given]) if all(not same_file(f, other) for other in files)]
         except ConfigError as exc:
             _error(str(exc))
             failed += 1
@@ -574,14 +552,18 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from quadtrack.bench import run_bench
+    if args.results is None and args.compare is not None:  # the leaderboard's bench: every combination of a file
+        from quadtrack.tools.compare import run_compare
+
+        return run_compare(args)
+    from quadtrack.tools.bench import run_bench
 
     return run_bench(args)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``quadtrack sweep``: 0 every run finished without error, 1 a run failed or SIGTERM, 130 Ctrl-C."""
-    from quadtrack.sweep import run_sweep
+    from quadtrack.tools.sweep import run_sweep
 
     return run_sweep(args)
 

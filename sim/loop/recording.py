@@ -13,10 +13,11 @@ against what the rotors delivered, the estimator's mode probabilities and gate d
 disturbance estimate against the wind.
 
 With the down camera's pictures (``image_source``), a 2D view of them takes the larger part of the 3D view's column. A
-rendered camera's picture (``quadtrack.vision.CameraPicture``) is logged once, at its capture time, its pinhole the
-camera's own (``K``), with what it shows drawn over it: the marker found (its outline, corners and id, and the axes
-of the pose solved from them, ``side_m / 2`` long, projected with ``K``), and the car's path the autopilot predicted
-at the last step (its first point and the path over the horizon), projected with the camera's true pose.
+rendered camera's picture (``quadtrack.components.rendered.CameraPicture``) is logged once, at its capture time,
+its pinhole the camera's own (``K``), with what it shows drawn over it: the marker found (its outline, corners and
+id, and the axes of the pose solved from them, ``side_m / 2`` long, projected with ``K``), and the car's path the
+autopilot predicted at the last step (its first point and the path over the horizon), projected with the camera's
+true pose.
 
 A landing run's tracking error is plotted while it tracks, as its metrics' ``tracking`` section counts it: up to
 the landing's start (an event says so), with its steady half the second half of that part (the blueprint is
@@ -42,9 +43,16 @@ import rerun.blueprint as rrb
 
 from quadtrack.contracts import PHASES
 from quadtrack.geometry import matrices_to_quats, quat_to_matrix, yaws_to_quats
-from quadtrack.loop import TRACKING, Outcome, Trace
-from quadtrack.metrics import grasp_outcome, landing_outcome, steady_start, tracking_error, tracking_steps, umask_mode
-from quadtrack.world import GeomShape, SceneDescription
+from quadtrack.loop.closed_loop import TRACKING, Outcome, Trace
+from quadtrack.loop.metrics import (
+    grasp_outcome,
+    landing_outcome,
+    steady_start,
+    tracking_error,
+    tracking_steps,
+    umask_mode,
+)
+from quadtrack.world.scene import GeomShape, SceneDescription
 
 APP_ID = "quadtrack"
 TRAIL_S = 3.0
@@ -236,8 +244,8 @@ class RerunRecorder:
 
     def image(self, t: float) -> None:
         """Log the down camera's view now, JPEG-compressed (called at camera frames when images are wanted). A
-        rendered camera's picture (``quadtrack.vision.CameraPicture``) is logged once, at its capture time, with
-        what was found in it: the marker's outline, corners and id, its pose's axes, and the car's position the
+        rendered camera's picture (``quadtrack.components.rendered.CameraPicture``) is logged once, at its capture time,
+        with what was found in it: the marker's outline, corners and id, its pose's axes, and the car's position the
         autopilot predicted at the last step (its path over the horizon) drawn with the camera's pose."""
         rec = self._rec
         if self.image_source is None or rec is None:

@@ -22,10 +22,10 @@ from pydantic import Field, field_validator, model_validator
 
 from quadtrack.contracts import UNLIMITED, CarLimits
 from quadtrack.geometry import FloatArray, wrap_angle
-from quadtrack.noise import GaussMarkov
 from quadtrack.section import Finite, Positive, Section
 from quadtrack.settings import Setting
-from quadtrack.truth_motion import drive_inputs, eq3_step
+from quadtrack.world.car_motion import drive_inputs, eq3_step
+from quadtrack.world.noise import GaussMarkov
 
 CAR_POS = slice(0, 3)
 CAR_YAW = 3

@@ -1,0 +1,1 @@
+"""The tools around runs: the CLI, the bench and its runner, the leaderboard, sweeps, reports and figures."""
