@@ -64,16 +64,13 @@ def record(path: Path) -> dict[str, Any]:
     """One run of the scenario at ``path`` (its own seed): its metrics, less timings, and its trace's digests."""
     import numpy as np
 
-    from quadtrack.loop import build as factory
-    from quadtrack.loop.closed_loop import COLUMNS, NullRecorder
-    from quadtrack.loop.metrics import scenario_metrics
+    from quadtrack.loop.closed_loop import COLUMNS
+    from quadtrack.loop.flight import Flight
     from quadtrack.scenario import load_scenario
 
-    scenario = load_scenario(path, [], None)
-    parts = factory.build(scenario)
-    trace, outcome = parts.run(NullRecorder())
-    metrics = scenario_metrics(scenario, trace, outcome, scenario.label, scenario.seed, (), parts.algorithm)
-    flat = {k: v for k, v in _flat(metrics.to_dict()).items() if kept(k)}
+    flight = Flight(load_scenario(path, [], None))
+    trace, outcome = flight.run()
+    flat = {k: v for k, v in _flat(flight.metrics(trace, outcome)).items() if kept(k)}
     columns = {c.name: digest(trace.view(c.name)) for c in COLUMNS if c.name not in TIMING_COLUMNS}
     columns["meas_t"] = digest(np.array(trace.meas_t, dtype=float))
     columns["meas_z"] = digest(np.array(trace.meas_z, dtype=float).reshape(-1, 4))

@@ -34,6 +34,7 @@ import numpy as np
 
 from quadtrack.contracts import (
     ATT,
+    CAR_ROOF_M,
     POS,
     VEL,
     Airframe,
@@ -62,10 +63,9 @@ from quadtrack.contracts import (
 from quadtrack.control.acquisition import SearchPattern
 from quadtrack.control.allocation import Allocator
 from quadtrack.control.disturbance import OBSERVER_TIME_CONSTANT_S, CommandLog, DisturbanceObserver, Propagator
-from quadtrack.control.grasp import GraspConfig, GraspPlanner
 from quadtrack.control.landing import LandingConfig, LandingPlanner
 from quadtrack.control.linear_model import RELINEARIZE_DEG, YAW, state_vector
-from quadtrack.control.missions import GraspMission, LandMission, TrackMission
+from quadtrack.control.missions import LandMission, TrackMission
 from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
 from quadtrack.settings import Setting
 
@@ -84,7 +84,6 @@ class AutopilotConfig:
         camera_position_body_m, camera_rotation_body: the camera's mount in the body frame (position (3,),
             camera-to-body rotation (3, 3)), for frames seen in the camera's frame.
         landing: land on the car (``control.landing``); ``None`` tracks it for the whole flight.
-        grasp: pick the payload up from the car's roof (``control.grasp``); ``None``: no grasp.
         relinearize_deg: the state is carried forward (a late measurement to now) with the hover model at a
             heading within this of the quad's (the same rule as the linear MPC's own relinearization).
         camera_noise, own_position_sd_m, own_attitude_sd_rad: what the autopilot knows of the errors a frame seen
@@ -101,7 +100,7 @@ class AutopilotConfig:
         lost_after_s, search_climb_m, search_rate_mps: the recovery of a lost car: after ``lost_after_s`` without
             a frame the reference climbs by up to ``search_climb_m`` at ``search_rate_mps`` (a wider view) and
             follows the car's prediction; from the next frame on it comes back down at the same rate. Not during a
-            landing or a grasp (their planners have their own rule for a car not seen).
+            mission's planned phases (its planner has its own rule for a car not seen).
         acquire_fov_deg, acquire_climb_m, acquire_rate_mps, acquire_speed_mps: the search for a car not seen yet
             (``control.acquisition``), for a camera with a field of view (its full angles, horizontal and
             vertical; ``None``: a camera that sees the car anywhere, and the quad holds its start until the first
@@ -119,7 +118,7 @@ class AutopilotConfig:
     ] = (0.0, 0.0, 1.0)
     yaw: Annotated[YawMode, Setting("", "`follow` the car's heading or `hold` the start heading")] = "follow"
     floor_margin_m: Annotated[float, Setting("m", "soft floor above the car's roof", ge=0)] = 0.25
-    car_roof_m: float = 0.25
+    car_roof_m: float = CAR_ROOF_M
     offset_free: Annotated[
         bool,
         Setting("", "estimate a constant force disturbance and shift the MPC's target to cancel it"),
@@ -130,7 +129,6 @@ class AutopilotConfig:
         default=((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # assets/quadrotor.xml's quad_down
     )
     landing: LandingConfig | None = None
-    grasp: GraspConfig | None = None
     relinearize_deg: float = RELINEARIZE_DEG
     camera_noise: float = 1.0e-4
     own_position_sd_m: float = 0.0
@@ -260,12 +258,7 @@ class QuadtrackAutopilot:
         if frame.frame == "world":
             return frame.z, None if own is None else np.array(own, dtype=float)
         x = min(self._states, key=lambda s: abs(s[0] - frame.t_capture))[1]
-        body = quat_to_matrix(rpy_to_quat(*x[ATT]))
-        camera_position = x[POS] + body @ self._camera_position
-        to_world = body @ self._camera_rotation
-        z = np.empty(4)
-        z[0:3] = camera_position + to_world @ frame.z[0:3]
-        z[3] = wrap_angle(float(x[YAW]) + float(frame.z[3]))
+        z, to_world = frame_in_world(x[POS], x[ATT], self._camera_position, self._camera_rotation, frame.z)
         c = self.config
         if own is None:
             if c.own_position_sd_m == 0.0 and c.own_attitude_sd_rad == 0.0:
@@ -474,7 +467,7 @@ class QuadtrackAutopilot:
             if bad is not None:  # nothing of it is sent: the loop ends the run with this as the reason
                 raise ValueError(f"the controller {type(self.controller).__name__}'s command {bad}")
         if plan is not None and plan.grip:
-            command = dataclasses.replace(command, gripper=True)
+            command = command.gripping()
         self._commands.add(obs.t, self._allocator.command_wrench(command) - self.airframe.hover_wrench)
         lap("control")
         phase: Phase = self.mission.phase
@@ -487,13 +480,30 @@ class QuadtrackAutopilot:
 _UNSEEN = object()  # no estimate's layout checked yet
 
 
+def frame_in_world(
+    position: FloatArray,
+    rpy: FloatArray,
+    camera_position_body: FloatArray,
+    camera_rotation_body: FloatArray,
+    z: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """A pose ``z`` = [x, y, z, yaw] seen in the frame of a camera mounted on the quad (its position (3,) and
+    rotation (3, 3) in the body frame), as a world pose, the quad at ``position`` with attitude ``rpy``; and the
+    rotation from the camera's axes to the world's (to turn the frame's covariance with)."""
+    body = quat_to_matrix(rpy_to_quat(*(float(c) for c in rpy)))
+    to_world = body @ camera_rotation_body
+    out = np.empty(4)
+    out[0:3] = position + body @ camera_position_body + to_world @ np.asarray(z[0:3], dtype=float)
+    out[3] = wrap_angle(float(rpy[2]) + float(z[3]))
+    return out, to_world
+
+
 def default_mission(config: AutopilotConfig, control_dt: float, steps: int) -> Mission:
-    """The mission the config states: a landing (``config.landing``), a grasp (``config.grasp``), else tracking."""
+    """The mission the config states: a landing (``config.landing``), else tracking (another mission is a plugin
+    of its own, ``quadtrack.control.missions``)."""
     track_m, floor_m = config.offset_m[2], config.floor_above_car_m
     if config.landing is not None:
         return LandMission(LandingPlanner(config.landing, track_m, floor_m, control_dt, steps))
-    if config.grasp is not None:
-        return GraspMission(GraspPlanner(config.grasp, track_m, floor_m, control_dt, steps))
     return TrackMission()
 
 

@@ -1,10 +1,11 @@
 """Picking a payload off the moving car: the autopilot's grasp phases and the reference they give the MPC.
 
-Like the landing (``control.landing``), everything here comes from the autopilot's own sensing: its state
-measurement, the car's estimate, the time since the last camera frame, the contact switches in its landing gear
-and the one in its gripper's pad. It knows what it was sent to pick up (the payload's height, on the pad's centre)
-and its own geometry (how far below its centre of mass the gripper's face is), not where the payload is now.
-Heights are of the quad's centre of mass above the car's origin, the frame of the tracking offset.
+Like the landing (``control.landing``; the descent they share: ``control.descent``), everything here comes from the
+autopilot's own sensing: its state measurement, the car's estimate, the time since the last camera frame, the
+contact switches in its landing gear and the one in its gripper's pad. It knows what it was sent to pick up (the
+payload's height, on the pad's centre) and its own geometry (how far below its centre of mass the gripper's face
+is), not where the payload is now. Heights are of the quad's centre of mass above the car's origin, the frame of the
+tracking offset.
 
 Phases: ``track`` (the tracking offset, until the mission's start), ``approach`` (the offset's height over the
 car's centre, until the quad has been over it for ``settle_s``), ``descend`` (down at ``descent_speed_mps``, then
@@ -26,8 +27,8 @@ from typing import Annotated
 
 import numpy as np
 
-from quadtrack.contracts import Phase
-from quadtrack.control.landing import MissionPlanner, rise
+from quadtrack.contracts import CAR_ROOF_M, GRIPPER_BELOW_M, Phase
+from quadtrack.control.descent import MissionPlanner, rise
 from quadtrack.geometry import FloatArray
 from quadtrack.settings import MAX_DURATION_S, Setting
 
@@ -62,9 +63,9 @@ class GraspConfig:
         float,
         Setting("s", "the mission begins then (tracking until then)", ge=0, le=MAX_DURATION_S),
     ] = 8.0
-    pad_height_m: float = 0.25
+    pad_height_m: float = CAR_ROOF_M
     object_height_m: float = 0.08
-    gripper_below_m: float = 0.09
+    gripper_below_m: float = GRIPPER_BELOW_M
     descent_speed_mps: float = 0.5
     final_speed_mps: float = 0.2
     slow_from_m: float = 0.15

@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Protocol
+from typing import Annotated
 
 import numpy as np
 
-from quadtrack.contracts import Phase
+from quadtrack.contracts import CAR_ROOF_M, GEAR_HEIGHT_M, Phase
+from quadtrack.control.descent import MissionPlanner, rise
 from quadtrack.geometry import FloatArray
 from quadtrack.settings import MAX_DURATION_S, Setting
 
@@ -60,10 +61,10 @@ class LandingConfig:
 
     start_s: Annotated[
         float,
-        Setting("s", "the mission (a landing, a grasp) begins then (tracking until then)", ge=0, le=MAX_DURATION_S),
+        Setting("s", "the landing begins then (tracking until then)", ge=0, le=MAX_DURATION_S),
     ] = 8.0
-    pad_height_m: float = 0.25
-    gear_height_m: float = 0.112
+    pad_height_m: float = CAR_ROOF_M
+    gear_height_m: float = GEAR_HEIGHT_M
     descent_speed_mps: float = 0.5
     final_speed_mps: float = 0.3
     slow_from_m: float = 0.15
@@ -85,74 +86,6 @@ class LandingConfig:
     def touchdown_height_m(self) -> float:
         """The centre of mass above the car's origin when the feet rest on the pad."""
         return self.pad_height_m + self.gear_height_m
-
-
-def descent(
-    h0: float, contact_m: float, end_m: float, slow_from_m: float, speed_mps: float, final_mps: float, t: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """Heights (and their rates) of a descent from ``h0`` at the times ``t`` from now: down at ``speed_mps`` to
-    ``slow_from_m`` above the contact height, then at ``final_mps`` to the end height ``end_m``, held there (a
-    landing's and a grasp's)."""
-    slow = contact_m + slow_from_m
-    t_fast = max(0.0, (h0 - slow) / speed_mps)
-    fast = t <= t_fast
-    heights = np.where(fast, h0 - speed_mps * t, min(h0, slow) - final_mps * (t - t_fast))
-    heights = np.maximum(heights, end_m)
-    rates = np.where(fast, -speed_mps, -final_mps)
-    return heights, np.where(heights <= end_m, 0.0, rates)
-
-
-def rise(h0: float, top_m: float, speed_mps: float, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Heights (and their rates) of a climb from ``h0`` at ``speed_mps`` to ``top_m`` at the times ``t`` from now,
-    held there (a landing's or a grasp's climb back, a grasp's lift)."""
-    heights = np.minimum(top_m, h0 + speed_mps * t)
-    return heights, np.where(heights < top_m, speed_mps, 0.0)
-
-
-class DescentConfig(Protocol):
-    """What a mission's descent is made of (``LandingConfig``, ``GraspConfig``)."""
-
-    @property
-    def slow_from_m(self) -> float: ...
-    @property
-    def descent_speed_mps(self) -> float: ...
-    @property
-    def final_speed_mps(self) -> float: ...
-    @property
-    def probe_m(self) -> float: ...
-
-
-class MissionPlanner:
-    """What a landing and a grasp planner share: the tracking and floor heights above the car's origin, the
-    horizon's instants, the phase, the attempts, the planned height now and the descent to the contact height
-    (``contact_height_m``: the feet on the pad, the gripper on the payload) and ``probe_m`` below it."""
-
-    def __init__(
-        self, config: DescentConfig, contact_height_m: float, track_height_m: float, floor_height_m: float, dt: float,
-        horizon: int,
-    ) -> None:  # fmt: skip
-        self._descent_config = config
-        self._contact_m = contact_height_m
-        self.track_height = track_height_m
-        self.floor_height = floor_height_m  # the tracking floor above the car's origin
-        self.dt = dt
-        self._k: FloatArray = np.arange(1, horizon + 1, dtype=float) * dt
-        self.phase: Phase = "track"
-        self.attempts = 0
-        self._height = track_height_m  # the planned height now
-        self._aligned_since: float | None = None
-        self._at_end_since: float | None = None
-        self._open_since: float | None = None
-        self._hold = False
-
-    def _end_height(self) -> float:
-        return self._contact_m - self._descent_config.probe_m
-
-    def _descent(self, t_ahead: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Heights (and their rates) along the descent from the planned height now, ``t_ahead`` later (``descent``)."""
-        c = self._descent_config
-        h = self._height, self._contact_m, self._end_height(), c.slow_from_m
-        return descent(*h, c.descent_speed_mps, c.final_speed_mps, t_ahead)
 
 
 @dataclass(frozen=True, eq=False)

@@ -26,7 +26,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from quadtrack.contracts import Airframe
 from quadtrack.geometry import FloatArray, wrap_angle
@@ -87,6 +86,8 @@ def hover_continuous(airframe: Airframe, yaw: float, rotor_tau: float = 0.0) -> 
 
 def discretize(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
     """Exact zero-order-hold discretization via the matrix exponential of [[A, B], [0, 0]] dt."""
+    from scipy.linalg import expm  # here, not at the top: `quadtrack check` reads the configs and solves nothing
+
     n, m = b.shape
     block = np.zeros((n + m, n + m))
     block[:n, :n] = a

@@ -44,10 +44,9 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
-import scipy.sparse as sp
 
 from quadtrack.contracts import Airframe, Reference
 from quadtrack.control.allocation import Allocator
@@ -81,6 +80,9 @@ from quadtrack.control.qp import (
 from quadtrack.control.qp import QPResult as QPResult
 from quadtrack.geometry import FloatArray, add_wrapped, wrap_angle
 from quadtrack.settings import Setting
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 # Solve times are the thread's CPU time: the figure of the solver itself, not of whatever else the machine
 # (or a bench's other workers) does meanwhile, which only adds wall-clock preemption to the tail.
@@ -801,6 +803,8 @@ class LinearMPC:
 
     @staticmethod
     def _csc(dense: FloatArray, mask: np.ndarray, idx: tuple[np.ndarray, np.ndarray]) -> sp.csc_matrix:
+        import scipy.sparse as sp  # here, not at the top: the config above is a scenario's, which check reads
+
         rows, cols = idx
         indptr = np.r_[0, np.cumsum(mask.sum(axis=0))]
         return sp.csc_matrix((dense[rows, cols], rows, indptr), shape=dense.shape)

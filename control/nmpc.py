@@ -55,11 +55,9 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
-import scipy.sparse as sp
-from pydantic import BaseModel, ConfigDict, Field
 
 from quadtrack.contracts import (
     POS,
@@ -74,6 +72,7 @@ from quadtrack.contracts import (
 from quadtrack.control.disturbance import OBSERVER_TIME_CONSTANT_S
 from quadtrack.control.mpc import SOFT_FAMILIES, MPCConfig, within_reach
 from quadtrack.control.qp import INFINITY, INTERRUPTED, OSQPSettings, QPSolver, make_solver
+from quadtrack.settings import Setting
 
 _clock = time.thread_time  # the thread's CPU time, as the LMPC reports it
 
@@ -84,42 +83,49 @@ YAW = 8
 OUTPUTS = np.r_[POS.start : POS.stop, VEL.start : VEL.stop, YAW]  # tracked components of the state
 _UNWEIGHTED_SCALE = 0.65  # the scale of roll, pitch, rates and the lag states in the QP's variables
 _D_LIMIT = 8.0  # m/s^2: the own disturbance estimate's bound per axis (the autopilot observer's)
+DisturbanceSource = Literal["own", "autopilot"]
 
 
-class NMPCParams(BaseModel):
-    """The nonlinear MPC's own settings (``controller.params``); horizon, period, weights and limits are the
-    ``mpc`` section's."""
+@dataclass(frozen=True)
+class NMPCParams:
+    """The nonlinear MPC's own settings (``controller.params``: the plugin's section is derived from these
+    declarations, ``quadtrack.builtins``); horizon, period, weights and limits are the ``mpc`` section's."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    node_periods: Annotated[
+        int,
+        Setting(
+            "steps",
+            "control periods per shooting interval of the prediction (it must divide mpc.horizon)",
+            ge=1,
+            le=10,
+        ),
+    ] = 2
+    substeps: Annotated[
+        int, Setting("", "Runge-Kutta (RK4) steps per shooting interval in the prediction model", ge=1, le=8)
+    ] = 1
+    thrust_feedforward: Annotated[
+        bool,
+        Setting("", "weigh the collective against what the reference's acceleration needs (else against hover)"),
+    ] = True
+    eps: Annotated[float, Setting("", "OSQP's absolute and relative tolerances", gt=0.0, le=0.1)] = 1e-3
+    polish: Annotated[
+        bool, Setting("", "OSQP's solution polishing (an extra factorization for an exact active set)")
+    ] = True
+    disturbance: Annotated[
+        DisturbanceSource,
+        Setting(
+            "",
+            "with offset-free tracking (the autopilot passes a disturbance): `own` estimates it from this model's "
+            "own one-step prediction errors, `autopilot` takes the autopilot's (made with the hover model)",
+        ),
+    ] = "own"
+    observer_time_constant_s: Annotated[
+        float, Setting("s", "time constant of the `own` disturbance estimate", gt=0.0, le=10.0)
+    ] = OBSERVER_TIME_CONSTANT_S
 
-    node_periods: int = Field(
-        default=2,
-        ge=1,
-        le=10,
-        description="control periods per shooting interval of the prediction (it must divide mpc.horizon)",
-    )
-    substeps: int = Field(
-        default=1, ge=1, le=8, description="Runge-Kutta (RK4) steps per shooting interval in the prediction model"
-    )
-    thrust_feedforward: bool = Field(
-        default=True,
-        description="weigh the collective against what the reference's acceleration needs (else against hover)",
-    )
-    eps: float = Field(default=1e-3, gt=0.0, le=0.1, description="OSQP's absolute and relative tolerances")
-    polish: bool = Field(
-        default=True, description="OSQP's solution polishing (an extra factorization for an exact active set)"
-    )
-    disturbance: Literal["own", "autopilot"] = Field(
-        default="own",
-        description="with offset-free tracking (the autopilot passes a disturbance): `own` estimates it from this "
-        "model's own one-step prediction errors, `autopilot` takes the autopilot's (made with the hover model)",
-    )
-    observer_time_constant_s: float = Field(
-        default=OBSERVER_TIME_CONSTANT_S,
-        gt=0.0,
-        le=10.0,
-        description="time constant of the `own` disturbance estimate (s)",
-    )
+    def __post_init__(self) -> None:
+        if self.disturbance not in ("own", "autopilot"):
+            raise ValueError(f"disturbance must be own or autopilot, got {self.disturbance!r}")
 
 
 # == the model =================================================================================================
@@ -340,6 +346,8 @@ class NMPCController:
 
     # -- the QP's layout (once) -----------------------------------------------------------------------------
     def _layout(self) -> None:
+        import scipy.sparse as sp  # here, not at the top: the params above are a scenario's, which check reads
+
         P, n, cfg = self.N, self.n, self.config  # here P counts the shooting nodes 1..N
         self.n_u = ROTORS * P
         self.n_x = n * P
@@ -488,6 +496,8 @@ class NMPCController:
     def _setup(self, a_data: FloatArray, q: FloatArray, lo: FloatArray, up: FloatArray) -> QPSolver:
         """The scenario's QP solver (``mpc.solver``, ``control.qp``) on this problem; OSQP with the ``mpc``
         section's settings at this controller's tolerance ``eps``."""
+        import scipy.sparse as sp
+
         a = sp.csc_matrix(
             (a_data[self._a_perm] * self._a_scale, self._a_indices, self._a_indptr), shape=(self.n_rows, self.n_z)
         )

@@ -30,8 +30,10 @@ The backends (``SOLVERS``):
   z (the last solve's z when no y is given).
 
 Only ``osqp`` is a dependency; ``daqp`` and ``proxsuite`` are the ``solvers`` extra, imported when chosen
-(``require``; ``SolverNotInstalled``, an ``ImportError``, names the extra). Nothing here reads a clock: a
-caller times its solves itself.
+(``require``; ``SolverNotInstalled``, an ``ImportError``, names the extra). Each solver's package, osqp's too,
+and scipy.sparse are imported when a solver is made, not with this module: the settings below are a scenario's
+(``quadtrack check`` and ``schema`` read them and solve nothing). Nothing here reads a clock: a caller times its
+solves itself.
 """
 
 from __future__ import annotations
@@ -45,11 +47,12 @@ from types import ModuleType
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from quadtrack.geometry import FloatArray
 from quadtrack.settings import Setting
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 INFINITY = 1e30  # OSQP_INFTY: a bound beyond it counts as none (DAQP's DAQP_INF alike)
 
@@ -254,7 +257,7 @@ def _full(p_upper: sp.csc_matrix) -> FloatArray:
 
 
 # -- OSQP -------------------------------------------------------------------------------------------------
-_UNFINISHED = (osqp.SolverStatus.OSQP_MAX_ITER_REACHED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+_UNFINISHED = (MAX_ITER_REACHED, SOLVED_INACCURATE)  # osqp.SolverStatus' codes of a solve stopped unfinished
 
 
 class OSQPSolver(QPSolver):
@@ -272,7 +275,7 @@ class OSQPSolver(QPSolver):
     def __init__(
         self, p: sp.csc_matrix, q: FloatArray, a: sp.csc_matrix, lo: FloatArray, up: FloatArray, s: OSQPSettings
     ) -> None:
-        self.osqp = osqp.OSQP()
+        self.osqp = require("osqp").OSQP()
         self.osqp.setup(
             p,
             q,
@@ -377,6 +380,8 @@ class DAQPSolver(QPSolver):
         self, p: sp.csc_matrix, q: FloatArray, a: sp.csc_matrix, lo: FloatArray, up: FloatArray, s: DAQPSettings
     ) -> None:
         daqp = require("daqp")
+        import scipy.sparse as sp
+
         self._p_pattern = sp.csc_matrix(p, copy=True)
         self._a_pattern = sp.csc_matrix(a, copy=True)
         n, m = p.shape[0], a.shape[0]
@@ -502,6 +507,8 @@ class ProxQPSolver(QPSolver):
         }
         n, m = p.shape[0], a.shape[0]
         self.dense = s.dense
+        import scipy.sparse as sp
+
         self._p_pattern = sp.csc_matrix(p, copy=True)
         self._a_pattern = sp.csc_matrix(a, copy=True)
         if s.dense:
@@ -525,6 +532,8 @@ class ProxQPSolver(QPSolver):
     def _matrices(self) -> tuple[Any, Any]:
         if self.dense:
             return _full(self._p_pattern), self._a_pattern.toarray()
+        import scipy.sparse as sp
+
         upper = self._p_pattern
         return sp.csc_matrix(upper + sp.triu(upper, 1).T), self._a_pattern
 

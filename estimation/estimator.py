@@ -16,11 +16,14 @@ is applied at its capture time and the later frames are re-applied after it.
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
+import types
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
 
@@ -33,7 +36,6 @@ from quadtrack.contracts import (
     EstimatorStep,
     FrameOutcome,
 )
-from quadtrack.estimation.filters import FilterState, HeadingIMM, ModelEKF, heading_residual
 from quadtrack.estimation.motion_models import (
     ACCEL,
     CTRA_DIM,
@@ -54,6 +56,51 @@ from quadtrack.estimation.motion_models import (
 )
 from quadtrack.geometry import FloatArray, wrap_angle
 from quadtrack.settings import Setting
+
+
+def _lazy_module(name: str) -> types.ModuleType:
+    """Module ``name``, loaded at the first use of one of its attributes (``importlib.util.LazyLoader``), or
+    itself if it is imported already."""
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.find_spec(name)
+    if spec is None or spec.loader is None:
+        raise ModuleNotFoundError(f"no module named {name!r}", name=name)
+    spec.loader = importlib.util.LazyLoader(spec.loader)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    parent, _, child = name.rpartition(".")
+    setattr(sys.modules[parent], child, module)
+    return module
+
+
+# The gate's chi-square quantiles (4 dof) as ``scipy.special.chdtri`` gives them, bit for bit, by probability: the
+# default's, so that a run need not import scipy.special (tests/test_startup.py holds each equal to chdtri's).
+_CHI2_4DOF = {0.99999: 28.473255424015775}
+
+
+def chi2_quantile_4dof(probability: float | None) -> float:
+    """The chi-square (4 dof) quantile of ``probability``: the gate on a frame's squared Mahalanobis distance
+    (``None``: no gate, infinity). A probability of ``_CHI2_4DOF`` is looked up, any other computed by
+    ``scipy.special.chdtri``, imported then (scipy.stats would cost most of a second to import)."""
+    if probability is None:
+        return math.inf
+    known = _CHI2_4DOF.get(probability)
+    if known is not None:
+        return known
+    from scipy.special import chdtri
+
+    return float(chdtri(4, 1.0 - probability))
+
+
+# The filters (filterpy, and with it scipy.linalg) load when an estimator first makes one: the config below is a
+# scenario's, which `quadtrack check` and `schema` read without filtering anything.
+if TYPE_CHECKING:
+    from quadtrack.estimation import filters
+    from quadtrack.estimation.filters import FilterState, HeadingIMM, ModelEKF
+else:
+    filters = _lazy_module("quadtrack.estimation.filters")
 
 EstimatorKind = Literal["paper", "ctra", "imm"]
 InputsFn = Callable[[float], tuple[float, float]]
@@ -221,12 +268,7 @@ class QuadtrackEstimator:
         self._inputs = inputs if config.inputs == "known" else None
         self._limits = limits  # with known inputs: the car's limits shape them, as the car itself does
         self._r = np.eye(4) * config.measurement_noise
-        # the chi-square quantile; scipy.special imported here, not at the top: `check` and `schema` need none
-        from scipy.special import chdtri  # (scipy.stats would cost most of a second to import)
-
-        self._gate = (
-            float(chdtri(4, 1.0 - config.gate_probability)) if config.gate_probability is not None else math.inf
-        )
+        self._gate = chi2_quantile_4dof(config.gate_probability)
         self.dim = PAPER_DIM if config.kind == "paper" else CTRA_DIM
         self._h = measurement_matrix(self.dim)
         self._filter: ModelEKF | HeadingIMM | None = None
@@ -250,10 +292,10 @@ class QuadtrackEstimator:
         if c.kind == "paper":
             # with the true program handed in, nothing is unknown beyond the car's own process noise
             maneuver = c.paper_noise if c.inputs == "unknown" else ManeuverNoise()
-            return ModelEKF(unicycle_f, unicycle_jacobian, PAPER_DIM, dt, self._q(maneuver), self._r)
+            return filters.ModelEKF(unicycle_f, unicycle_jacobian, PAPER_DIM, dt, self._q(maneuver), self._r)
         modes = [Mode("ctra", c.ctra_noise)] if c.kind == "ctra" else [c.mode_library[n] for n in c.imm_modes]
         members = [
-            ModelEKF(MODELS[m.model].f, MODELS[m.model].jacobian, CTRA_DIM, dt, self._q(m.noise), self._r)
+            filters.ModelEKF(MODELS[m.model].f, MODELS[m.model].jacobian, CTRA_DIM, dt, self._q(m.noise), self._r)
             for m in modes
         ]
         if len(members) == 1:
@@ -262,7 +304,7 @@ class QuadtrackEstimator:
         p = c.imm_switch_prob
         switch = np.full((n, n), p / (n - 1))
         np.fill_diagonal(switch, 1.0 - p)
-        return HeadingIMM(members, np.full(n, 1.0 / n), switch, dt)
+        return filters.HeadingIMM(members, np.full(n, 1.0 / n), switch, dt)
 
     def _q(self, maneuver: ManeuverNoise) -> Callable[[float], FloatArray]:
         """Process noise over an interval: the base q per control period, scaled to the interval. Intervals
@@ -326,8 +368,8 @@ class QuadtrackEstimator:
     def _distance2(self, filt: ModelEKF | HeadingIMM, z: FloatArray, r: FloatArray) -> float:
         """Squared Mahalanobis distance of ``z``, of measurement covariance ``r``, from the filter's prior (the
         IMM's moment-matched mixture)."""
-        x, p = filt.prior() if isinstance(filt, HeadingIMM) else (filt.x, filt.P)
-        y = heading_residual(z, self._h @ x)
+        x, p = filt.prior() if isinstance(filt, filters.HeadingIMM) else (filt.x, filt.P)
+        y = filters.heading_residual(z, self._h @ x)
         s = self._h @ p @ self._h.T + r
         return float(y @ np.linalg.solve(s, y))
 
@@ -469,7 +511,7 @@ class QuadtrackEstimator:
             x, p = self._carry(filt, x, p, interval)
         x[YAW] = wrap_angle(float(x[YAW]))
         v = float(x[SPEED])
-        mu = filt.mu.copy() if isinstance(filt, HeadingIMM) else np.zeros(0)
+        mu = filt.mu.copy() if isinstance(filt, filters.HeadingIMM) else np.zeros(0)
         return CarEstimate(
             t=t,
             position=x[POS].copy(),
@@ -514,7 +556,7 @@ class QuadtrackEstimator:
         key = round(interval, 9)
         q = self._carry_q.get(key)
         if q is None:
-            if isinstance(filt, HeadingIMM):
+            if isinstance(filt, filters.HeadingIMM):
                 q = sum(
                     (mu * f.q_of(interval) for f, mu in zip(filt.filters, filt.mu, strict=True)),
                     np.zeros_like(filt.P),

@@ -9,6 +9,7 @@ whichever plugins those are.
 from __future__ import annotations
 
 import dataclasses
+import types
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -27,7 +28,7 @@ from quadtrack.contracts import (
 )
 from quadtrack.control.autopilot import AutopilotConfig, QuadtrackAutopilot, default_mission
 from quadtrack.control.lmpc import LMPCController
-from quadtrack.control.missions import TrackMission
+from quadtrack.control.missions import FROM_CONTEXT, TrackMission
 from quadtrack.control.mpc import LinearMPC, ViewGeometry
 from quadtrack.estimation.estimator import QuadtrackEstimator
 from quadtrack.estimation.predictor import make_predictor
@@ -152,7 +153,7 @@ def _autopilot_config(s: Scenario, m: Mounting) -> AutopilotConfig:
 # -- missions (``quadtrack.missions``): what the flight is for, asked by quadtrack's autopilot each step
 def _mission_config(context: MissionContext) -> AutopilotConfig:
     if context.mounting is None:
-        raise ValueError("a landing or a grasp needs the context's mounting (the gear and the car's roof)")
+        raise ValueError("a mission with phases needs the context's mounting (the gear and the car's roof)")
     return _autopilot_config(context.scenario, context.mounting)
 
 
@@ -168,20 +169,38 @@ def land(context: MissionContext, params: Any = None) -> Mission:
     return default_mission(_mission_config(context), context.control_dt, context.horizon_times.size)
 
 
-@_builtin
-def grasp(context: MissionContext, params: Any = None) -> Mission:
-    """Pick ``car.payload`` off the car's roof from ``quad.mission.start_s`` on and fly on with it
-    (``quadtrack.control.grasp``)."""
-    return default_mission(_mission_config(context), context.control_dt, context.horizon_times.size)
+def _from_context(kind: str) -> Callable[..., Mission]:
+    """The built-in plugin of a mission that ``quadtrack.control.missions`` builds from its context (``FROM_CONTEXT``)
+    at the tracking heights the autopilot's config states."""
+    make = FROM_CONTEXT[kind]
+
+    def plugin(context: MissionContext, params: Any = None) -> Mission:
+        config = _mission_config(context)
+        return make(context, config.offset_m[2], config.floor_above_car_m)
+
+    plugin.__doc__, plugin.__name__, plugin.__qualname__ = make.__doc__, kind, f"missions.{kind}"
+    return _builtin(plugin)
 
 
-from quadtrack.control.nmpc import NMPCController, NMPCParams  # noqa: E402  (the nonlinear MPC's own section)
+# the rest of the missions (the entry points name them ``quadtrack.builtins:missions.KIND``)
+missions = types.SimpleNamespace(**{kind: _from_context(kind) for kind in FROM_CONTEXT})
 
 
-def nmpc(context: PartContext, params: NMPCParams | None = None) -> Controller:
+from quadtrack.control.nmpc import NMPCController, NMPCParams  # noqa: E402  (the nonlinear MPC's own settings)
+from quadtrack.section import Derived, derived, take  # noqa: E402
+
+
+@derived(take(NMPCParams))
+class NMPCSection(Derived):
+    """The ``nmpc`` controller's ``params``: ``NMPCParams``' declared settings (their keys, bounds and meanings),
+    validated when the scenario loads."""
+
+
+def nmpc(context: PartContext, params: NMPCSection | None = None) -> Controller:
     """The nonlinear MPC (``quadtrack.control.nmpc``): real-time iteration on the full rigid-body dynamics, OSQP,
     configured by the ``mpc`` section (horizon, period, weights, limits) and its own ``params``."""
-    return NMPCController(context.airframe, _scenario(context).mpc.to_config(), context.control_dt, params)
+    own = (params if params is not None else NMPCSection()).build(NMPCParams)
+    return NMPCController(context.airframe, _scenario(context).mpc.to_config(), context.control_dt, own)
 
 
-nmpc.Params = NMPCParams  # type: ignore[attr-defined]
+nmpc.Params = NMPCSection  # type: ignore[attr-defined]

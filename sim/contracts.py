@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol, TypeVar
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar, Literal, Protocol, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -86,6 +86,18 @@ Phase = Literal["track", "approach", "descend", "landed", "climb", "grip", "lift
 PHASES: tuple[Phase, ...] = (  # codes 0..7 in the trace
     "track", "approach", "descend", "landed", "climb", "grip", "lift", "carry",
 )  # fmt: skip
+PHASE_NOTES: dict[str, str] = {  # what each phase but ``track`` means, as the recording's events say it
+    "grip": " (the gripper's switch closed: the gripper on)",
+    "lift": " (rising with the payload to the offset, the switch checked)",
+    "carry": " (tracking with the payload)",
+    "approach": " (holding the offset over the car's centre)",
+    "descend": " (a descent begins)",
+    "landed": " (the gear's switches closed, level: rotors idle)",
+    "climb": " (the descent aborted: back up to the offset)",
+}
+# a contact switch open (or a contact of the truth broken) for less than this is chatter, not a release: how the
+# outcomes judged from the truth read a trace (a landing's feet on the pad, a grasp's payload held)
+CHATTER_S = 0.1
 
 # What became of a frame handed to a car estimator: it started (or restarted) the track, was applied, was gated
 # out (for now: a later frame may show it was a maneuver and re-apply it), or was older than the estimator's
@@ -506,6 +518,10 @@ class Command:
     value: FloatArray
     gripper: bool = False
 
+    def gripping(self) -> Command:
+        """This command with the gripper on."""
+        return replace(self, gripper=True)
+
     @classmethod
     def thrusts(cls, thrusts_n: FloatArray) -> Command:
         return cls("thrusts", np.asarray(thrusts_n, dtype=float))
@@ -615,6 +631,14 @@ class Autopilot(Protocol):
 
 
 # == building a part ==========================================================================================
+# quadtrack's vehicles as assets/ builds them, each stated once here: the defaults of the configs that need them (a
+# run's factory passes the compiled MJCF's own through ``Mounting``) and what a scenario's checks know without
+# compiling the MJCF (``quadtrack.world.vehicles``; tests/test_scenario_rules.py reads them back from the model)
+CAR_ROOF_M = 0.25  # the car's roof (its landing pad's surface, site car_roof) above the car's origin on the ground
+GEAR_HEIGHT_M = 0.112  # the quad's centre of mass above its feet's bottom
+GRIPPER_BELOW_M = 0.09  # the gripper's face (geom quad_gripper's bottom) below the quad's centre of mass
+
+
 @dataclass(frozen=True)
 class Mounting:
     """What flight software knows of its vehicle and its target beyond the airframe: the camera's mount in the
@@ -630,6 +654,14 @@ class Mounting:
     camera_fov_deg: tuple[float, float] = (106.26, 90.0)  # assets/quadrotor.xml's quad_down at 640 x 480
     car_marker_height_m: float = 0.251
     car_marker_side_m: float = 0.24
+    # what the world's fixtures state of the vehicle, by name (``Fixture.mounting``): quadtrack's own payload fixture
+    # states ``gripper_below_m``, the gripper's face below the centre of mass, in a world that has a gripper
+    fitted: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def gripper_below_m(self) -> float:
+        """The gripper's face below the quad's centre of mass (m; NaN: the vehicle has no gripper)."""
+        return dict(self.fitted).get("gripper_below_m", math.nan)
 
 
 @dataclass(frozen=True, eq=False)
@@ -900,3 +932,82 @@ class MissionContext:
     airframe: Airframe
     mounting: Mounting | None
     scenario: Any
+
+
+# == fixtures: what is fitted to every world ===================================================================
+# Beside the car and the sensors, a world may hold fixtures: quadtrack's own is the payload on the car's roof with the
+# gripper under the quad (``quadtrack.components.payload``, for the ``grasp`` mission). A fixture's class is a plugin
+# of the ``quadtrack.fixtures`` group; every run fits one of each registered class to its world (``cls(scenario)``;
+# ``cls(None)``: inert, the world as if it had none), and the fixture says in one place what it adds: the scenario
+# keys it reads (``car_keys``: further keys of the ``car`` section), the MJCF it assembles, what it does to the world
+# each step, its trace columns (in every run's trace, by their own names), its metrics section and the outcome it
+# judges from the trace, its lines in the run's summary and the bench's, and its recording panel.
+@dataclass(frozen=True)
+class OutcomeTable:
+    """How the bench's summary tabulates a fixture's metrics section over a scenario's trials: the section, the
+    table's heading, the header of its success count (its ``success`` key), then the attempts (``attempts``) and
+    the most attempts if ``most_attempts``, each column (title, dotted metrics key, scale: mean and spread over the
+    trials) and, for the keys in ``least``, the least value of every trial too; the failures' ``reason`` last."""
+
+    section: str
+    heading: str
+    success: str
+    columns: tuple[tuple[str, str, float], ...]
+    least: tuple[str, ...] = ()
+    most_attempts: bool = True
+
+
+class Fixture(Protocol):
+    """Something fitted to the world of every run (see above): inert unless its scenario keys ask for it.
+
+    Declared by the class (no run needed): ``columns`` (the trace's, each step's values from ``row()``), ``mission``
+    (the mission kind whose outcome it judges; its metrics section is ``section``, null for other missions),
+    ``car_keys`` (name: (type, default) of further ``car`` keys), ``problem(scenario)`` (why a scenario cannot fly,
+    one sentence, or ``None``), ``outcome(trace)`` (its metrics section, a pydantic model of class
+    ``section_model``, described by ``section_meaning``), ``summary_line(section)`` (the run summary's line),
+    ``table`` (an ``OutcomeTable``) and ``panel`` (its recording panel's class, or ``None``)."""
+
+    columns: ClassVar[tuple[TraceColumn, ...]]
+    mission: ClassVar[str]
+    section: ClassVar[str]
+
+    @property
+    def active(self) -> bool:
+        """Whether the scenario asked for it (an inert fixture leaves the world as it is)."""
+        ...
+
+    @property
+    def rides_car(self) -> bool:
+        """Whether something rests on the car's roof: the plant keeps contacts on and accelerates the car's body
+        smoothly (a velocity step each period would jolt what stands on it)."""
+        ...
+
+    def assemble(self, spec: Any) -> None:
+        """Add its bodies to (or take its parts out of) the scene's ``mujoco.MjSpec`` before it is compiled."""
+        ...
+
+    def attach(self, world: Any) -> None:
+        """Find its parts in the compiled world (``quadtrack.world.scene.World`` calls it): what the model holds
+        decides (a world compiled with its parts has them)."""
+        ...
+
+    def start(self, car: CarModel) -> None:
+        """Set its parts at the run's start, with the car at its truth (the plant calls it)."""
+        ...
+
+    def mounting(self) -> Mapping[str, float]:
+        """What it states of the vehicle for its flight software (``Mounting.fitted``), read from the compiled
+        world."""
+        ...
+
+    def switch(self) -> bool:
+        """Its contact switch now, as the autopilot senses it (``Observation.gripper_contact``)."""
+        ...
+
+    def actuate(self, command: Command) -> None:
+        """Apply what of the command is its (a gripper on or off)."""
+        ...
+
+    def row(self) -> Mapping[str, object]:
+        """This step's values of its columns, by name, after the command was applied."""
+        ...

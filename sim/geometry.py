@@ -3,12 +3,12 @@
 Conventions: world frame z up; quaternions wxyz (MuJoCo's order); Euler angles ZYX, R = Rz(yaw) Ry(pitch)
 Rx(roll), returned as (roll, pitch, yaw); angles wrapped to (-pi, pi].
 
-The scalar functions run on the per-step path (a quaternion to Euler angles once per control step): scipy's
-``Rotation`` costs about 25 us per single conversion here against about 1 us for these few lines of ``math``, so
-they are written out once, here, and ``tests/test_geometry.py`` checks them against scipy. The array functions
-the recording uses are numpy, the same operations as scipy's ``Rotation`` (``tests/test_startup.py`` checks them
-equal to it bit for bit): importing ``scipy.spatial`` would cost every run most of a second. ``quats_to_rpy``,
-which no run calls, imports scipy's ``Rotation`` when called. Pure numpy/scipy: estimation and control import
+The scalar functions run on the per-step path (a quaternion to Euler angles once per control step): a single
+conversion through scipy's ``Rotation`` costs far more than these few lines of ``math``, so they are written out
+once, here, and ``tests/test_geometry.py`` checks them against scipy. The array functions the recording uses are
+numpy, the same operations as scipy's ``Rotation`` (``tests/test_startup.py`` checks them equal to it bit for
+bit): importing ``scipy.spatial`` would slow every run's start. ``quats_to_rpy``, which no run calls, imports
+scipy's ``Rotation`` when called. Pure numpy/scipy: estimation and control import
 this module.
 """
 

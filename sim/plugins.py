@@ -125,31 +125,70 @@ class PluginSpec:
 
 
 @functools.cache
+def _entry_points() -> Any:
+    """Every installed entry point, read once a process (each read scans every distribution)."""
+    return metadata.entry_points()
+
+
+def group(name: str) -> list[metadata.EntryPoint]:
+    """The entry points of a group, sorted by name."""
+    return sorted(_entry_points().select(group=name), key=lambda e: e.name)
+
+
+@functools.cache
+def _origin(dist: Any) -> tuple[str | None, str | None]:
+    """A distribution's name and version, its metadata parsed once."""
+    if dist is None:
+        return None, None
+    meta = dist.metadata
+    return meta["Name"], meta["Version"]
+
+
+def origin(ep: metadata.EntryPoint) -> tuple[str | None, str | None]:
+    """The name and version of the distribution an entry point comes from (``None``: none)."""
+    return _origin(ep.dist)
+
+
+@functools.cache
 def installed(role: Role) -> dict[str, PluginSpec]:
     """The registered plugins of a role, by name (the entry points of its group), sorted by name."""
     found: dict[str, PluginSpec] = {}
-    for ep in sorted(metadata.entry_points(group=GROUPS[role]), key=lambda e: e.name):
-        dist = ep.dist
-        found.setdefault(
-            ep.name,
-            PluginSpec(role, ep.name, ep.value, dist.name if dist else None, dist.version if dist else None),
-        )
+    for ep in group(GROUPS[role]):
+        found.setdefault(ep.name, PluginSpec(role, ep.name, ep.value, *origin(ep)))
     return found
 
 
 def refresh() -> None:
     """Forget what was found installed (after installing a plugin in this process)."""
     installed.cache_clear()
+    _entry_points.cache_clear()
+    _distribution.cache_clear()
     importlib.invalidate_caches()
 
 
 def distribution_of(module: str) -> tuple[str | None, str | None]:
     """The installed distribution that provides a top-level module, and its version (``None``: none)."""
-    top = module.split(".")[0]
+    return _distribution(module.split(".")[0])
+
+
+@functools.cache
+def _distribution(top: str) -> tuple[str | None, str | None]:
+    """``distribution_of`` a top-level name, looked up once a process (the lookup reads every installed
+    distribution's file list)."""
     names = metadata.packages_distributions().get(top, [])
     if not names:
         return None, None
     return names[0], metadata.version(names[0])
+
+
+FIXTURES = "quadtrack.fixtures"  # what is fitted to every world (``quadtrack.contracts.Fixture``), by entry point
+
+
+@functools.cache
+def fixtures() -> tuple[Any, ...]:
+    """The registered fixtures' classes (the entry points of ``FIXTURES``), sorted by name: each is fitted to every
+    run's world, inert unless its scenario keys ask for it."""
+    return tuple(ep.load() for ep in group(FIXTURES))
 
 
 def resolve(role: Role, kind: str) -> PluginSpec:
@@ -560,6 +599,15 @@ def listing() -> str:
             lines.append("  (none)")
         width = max((len(n) for n in found), default=0)
         for name, spec in found.items():
-            origin = f"{spec.package} {spec.version}" if spec.package else "?"
-            lines.append(f"  {name:<{width}}  {origin:<24} {spec.target}")
+            where = f"{spec.package} {spec.version}" if spec.package else "?"
+            lines.append(f"  {name:<{width}}  {where:<24} {spec.target}")
+    lines.append(f"{FIXTURES} (fitted to every world, inert unless their scenario keys ask):")
+    eps = group(FIXTURES)
+    if not eps:
+        lines.append("  (none)")
+    width = max((len(ep.name) for ep in eps), default=0)
+    for ep in eps:
+        package, version = origin(ep)
+        where = f"{package} {version}" if package else "?"
+        lines.append(f"  {ep.name:<{width}}  {where:<24} {ep.value}")
     return "\n".join(lines)

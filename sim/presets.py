@@ -12,7 +12,7 @@ it (the README's provenance table gives the file each comes from):
   near the ground: MIL-F-8785C's sigma_u / sigma_w is 1.98 at 2 m, 1.02 / 1.02 / 0.51 m/s for a 10 kn W20);
 - the quad's state estimate: 100 Hz, 10 ms late, 5 mm white noise and a 5 cm drift (10 s correlation) in position,
   3 cm/s in velocity, 0.01 rad in attitude, 0.005 rad/s in rates (RotorS' noisy odometry: 1 cm, ~1 deg, delayed);
-- mass and inertia 20 % off what the autopilot was told (a payload, a bigger battery);
+- mass and inertia 20 % off what the autopilot was told (a load carried, a bigger battery);
 - the camera sees the car relative to itself (``camera.frame: body``); offset-free MPC on.
 """
 

@@ -23,15 +23,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeVar
 
 import yaml
-from pydantic import BaseModel, Field, PrivateAttr, ValidationError, model_validator
+from pydantic import BaseModel, Field, PrivateAttr, ValidationError, create_model, model_validator
 
 import quadtrack.world.vehicles as vehicles
+from quadtrack import plugins
 from quadtrack.components.shim import CameraConfig
 from quadtrack.components.state import SensingConfig
 from quadtrack.components.unicycle import CarConfig
 from quadtrack.control.autopilot import AutopilotConfig
-from quadtrack.control.grasp import GraspConfig
 from quadtrack.control.landing import LandingConfig
+from quadtrack.control.missions import KIND_MEANING, SECTION_DOC, MissionStart
 from quadtrack.control.mpc import MPCConfig, OSQPSettings
 from quadtrack.errors import ConfigError
 from quadtrack.estimation.estimator import EstimatorConfig
@@ -118,19 +119,11 @@ def _kind_setting(role: str, builtins: str) -> Setting:
 Kind = Annotated[str, Field(min_length=1, max_length=200)]
 
 
-@derived(take(LandingConfig, "start_s"))
+@derived(take(MissionStart, "start_s"))
 class MissionSection(Derived):
-    """What the flight is for: ``track`` the car throughout, ``land`` on it from ``start_s`` on, or ``grasp`` the
-    payload on its roof (``car.payload``) then and fly on with it."""
+    __doc__ = SECTION_DOC  # what the flight is for, as quadtrack.control.missions states it
 
-    kind: Annotated[
-        Kind,
-        Setting(
-            "",
-            "the mission, a plugin of `quadtrack.missions`: `track` the car for the whole run, `land` on its roof, "
-            "`grasp` the `car.payload` off it, or another's registered name or import path `module:Class`",
-        ),
-    ] = "track"
+    kind: Annotated[Kind, Setting("", KIND_MEANING)] = "track"
     params: Params = Field(default_factory=dict)
 
 
@@ -266,6 +259,23 @@ class LimitsSection(Derived):
     ] = 1.0
 
 
+def _fitted_car() -> type[CarConfig]:
+    """The ``car`` section: the car model's keys (``CarConfig``) and those the world's fixtures declare
+    (``Fixture.car_keys``), one model of the same name."""
+    keys = {name: spec for cls in plugins.fixtures() for name, spec in getattr(cls, "car_keys", {}).items()}
+    if not keys:
+        return CarConfig
+    return create_model(
+        "CarConfig", __base__=CarConfig, __doc__=CarConfig.__doc__, __module__=CarConfig.__module__, **keys
+    )
+
+
+if TYPE_CHECKING:
+    FittedCar = CarConfig
+else:
+    FittedCar = _fitted_car()
+
+
 class Scenario(Section):
     name: Annotated[
         Annotated[str, Field(min_length=1, max_length=200)] | None,
@@ -295,7 +305,7 @@ class Scenario(Section):
     ]
     rates_hz: RatesSection = RatesSection()
     world: WorldConfig = WorldConfig()
-    car: CarConfig = CarConfig()
+    car: FittedCar = FittedCar()
     camera: CameraConfig = CameraConfig()
     sensors: Annotated[
         dict[SensorName, SensorSection],
@@ -337,13 +347,16 @@ class Scenario(Section):
     @model_validator(mode="after")
     def _landing_in_time(self) -> Scenario:
         mission = self.quad.mission
-        if mission.kind in ("land", "grasp") and mission.start_s >= self.duration_s:
+        timed = ("land", *(cls.mission for cls in plugins.fixtures()))  # the missions with a start of their own
+        if mission.kind in timed and mission.start_s >= self.duration_s:
             raise ValueError(
                 f"quad.mission.start_s ({mission.start_s:g} s) must be before the run ends (duration_s "
                 f"{self.duration_s:g} s)"
             )
-        if mission.kind == "grasp" and self.car.payload is None:
-            raise ValueError("quad.mission.kind: `grasp` needs a car.payload to pick up (mass_kg, size_m, friction)")
+        for cls in plugins.fixtures():  # what a fixture needs of the scenario (a mission's object to pick up)
+            problem = cls.problem(self)
+            if problem is not None:
+                raise ValueError(problem)
         return self
 
     @model_validator(mode="after")
@@ -471,15 +484,7 @@ class Scenario(Section):
         mission, sensing = self.quad.mission, self.quad.sensing
         landing = None
         if mission.kind == "land":
-            landing = mission.build(LandingConfig, pad_height_m=car_roof_m, gear_height_m=gear_height_m)
-        grasp = None
-        if mission.kind == "grasp" and self.car.payload is not None:
-            grasp = GraspConfig(
-                start_s=mission.start_s,
-                pad_height_m=car_roof_m,
-                object_height_m=self.car.payload.size_m,
-                gripper_below_m=vehicles.GRIPPER_BELOW_M,
-            )
+            landing = LandingConfig(start_s=mission.start_s, pad_height_m=car_roof_m, gear_height_m=gear_height_m)
         return AutopilotConfig(
             **self.quad.values(AutopilotConfig),
             **self.mpc.values(AutopilotConfig),
@@ -487,7 +492,6 @@ class Scenario(Section):
             camera_position_body_m=camera_position_body_m,
             camera_rotation_body=camera_rotation_body,
             landing=landing,
-            grasp=grasp,
             # a body-frame frame's own noise (estimator_config's fixed one is made for the offset's range)
             camera_noise=self.camera.noise,
             own_position_sd_m=0.0 if sensing is None else sensing.position_sd_m,

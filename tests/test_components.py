@@ -56,6 +56,8 @@ def test_the_built_in_components_are_registered_and_listed() -> None:
     listing = plugins.listing()
     assert "quadtrack.cars (car.kind):" in listing and "quadtrack.sensors (sensors.NAME.kind):" in listing
     assert "quadtrack.missions (quad.mission.kind):" in listing
+    fixtures = listing.split("quadtrack.fixtures", 1)[1]  # the world's fixtures, last
+    assert "payload" in fixtures and "quadtrack.components.payload:Payload" in fixtures
 
 
 def test_a_track_is_read_back_exactly(tmp_path: Path) -> None:

@@ -5,24 +5,53 @@ phases (without MuJoCo), a short grasp in closed loop, and the metrics judging a
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import quadtrack.world.vehicles as vehicles
-from quadtrack.components.unicycle import PayloadConfig
-from quadtrack.contracts import Command, Observation, StepLog
+from quadtrack.components.payload import GRIPPER_BODY, HOLD_S, LIFT_M, Payload, PayloadConfig
+from quadtrack.contracts import GRIPPER_BELOW_M, Command, Observation, StepLog
 from quadtrack.control.grasp import GraspConfig, GraspPlanner
 from quadtrack.errors import ConfigError
 from quadtrack.loop.build import build
-from quadtrack.loop.metrics import HOLD_S, LIFT_M, compute
+from quadtrack.loop.metrics import compute
 from quadtrack.paths import SCENARIOS
 from quadtrack.scenario import load_scenario
-from quadtrack.world.scene import GRIPPER_BODY, ROTOR_ACTUATORS, World, load_model
+from quadtrack.world.scene import ROTOR_ACTUATORS, World, load_model
 
+ROOT = Path(__file__).resolve().parent.parent
 GRASP = SCENARIOS / "grasp"
 HOVER = np.full(4, 2.943)
+# the modules that may name the grasp, the payload or the gripper: the mission, its planner, the payload's
+# component and the contract; everything else reaches them through the seams (issue 29)
+GRASP_MODULES = ["control/grasp.py", "control/missions.py", "sim/components/payload.py", "sim/contracts.py"]
+
+
+def naming_the_grasp(root: Path = ROOT) -> list[str]:
+    """The modules of sim/, control/ and estimation/ whose text names the grasp, the payload or the gripper."""
+    word = re.compile("grasp|payload|gripper", re.IGNORECASE)
+    files = [p for folder in ("sim", "control", "estimation") for p in sorted((root / folder).rglob("*.py"))]
+    return sorted(p.relative_to(root).as_posix() for p in files if word.search(p.read_text()))
+
+
+def test_the_grasp_is_named_in_four_modules_only() -> None:
+    assert naming_the_grasp() == sorted(GRASP_MODULES)
+
+
+def test_a_module_that_names_the_grasp_is_found(tmp_path: Path) -> None:
+    (tmp_path / "sim" / "loop").mkdir(parents=True)
+    (tmp_path / "control").mkdir()
+    (tmp_path / "sim" / "loop" / "plain.py").write_text("x = 1\n")
+    (tmp_path / "sim" / "loop" / "loop.py").write_text("# the Gripper on\n")
+    assert naming_the_grasp(tmp_path) == ["sim/loop/loop.py"]
+
+
+def _fitted(payload: PayloadConfig | None) -> tuple[World, Payload]:
+    fixture = Payload.of(payload)
+    return World(load_model(500, fixtures=[fixture]), [fixture]), fixture
 
 
 def _held_quad(world: World, target: np.ndarray) -> None:
@@ -36,49 +65,52 @@ def _held_quad(world: World, target: np.ndarray) -> None:
     world.set_rotor_thrusts(HOVER)
 
 
-def _rig(payload: PayloadConfig) -> World:
-    world = World(load_model(500, payload=payload))
+def _rig(payload: PayloadConfig) -> tuple[World, Payload]:
+    world, fixture = _fitted(payload)
     world.set_car_velocity((0.0, 0.0, 0.0), 0.0)
-    world.place_payload(np.zeros(3), 0.0)
-    return world
+    fixture.place(np.zeros(3), 0.0)
+    return world, fixture
 
 
 def test_a_run_without_a_payload_has_no_gripper_and_the_gripper_sits_where_the_autopilot_is_told() -> None:
     bare = load_model(500)
     assert [bare.actuator(i).name for i in range(bare.nu)] == list(ROTOR_ACTUATORS)
     assert all(bare.body(i).name != GRIPPER_BODY for i in range(bare.nbody))
-    loaded = load_model(500, payload=PayloadConfig())
-    geom = loaded.geom(GRIPPER_BODY)
-    face = -(float(geom.pos[2]) - float(geom.size[2]))  # its face below the centre of mass
-    assert face == pytest.approx(vehicles.GRIPPER_BELOW_M, abs=1e-9)
+    world, fixture = _fitted(PayloadConfig())
+    loaded = world.model
+    assert fixture.mounting() == {"gripper_below_m": GRIPPER_BELOW_M}  # read from the MJCF: what the mission is told
     assert float(loaded.body(GRIPPER_BODY).mass[0]) == 0.0  # massless: the airframe's mass is the MJCF's
     assert float(loaded.body_subtreemass[loaded.body("quad").id]) == pytest.approx(vehicles.QUAD_MASS_KG)
+    assert World(bare).fixtures[0].mounting() == {}  # no gripper: nothing stated
+    parts = build(load_scenario(GRASP / "straight_2.yaml"))
+    assert parts.plant.world.fixtures[0].has_payload
+    assert parts.autopilot.mission.planner.config.gripper_below_m == GRIPPER_BELOW_M
 
 
 def test_the_gripper_cannot_grasp_from_a_distance_and_lifts_what_it_touches() -> None:
     payload = PayloadConfig(mass_kg=0.3, size_m=0.08, friction=0.8)
-    world = _rig(payload)
+    world, gripper = _rig(payload)
     top = vehicles.CAR_ROOF_M + payload.size_m
-    world.set_gripper(True)
-    above = np.array([0.0, 0.0, top + vehicles.GRIPPER_BELOW_M + 0.01])  # the cup 1 cm above the payload's top
+    gripper.set_gripper(True)
+    above = np.array([0.0, 0.0, top + GRIPPER_BELOW_M + 0.01])  # the cup 1 cm above the payload's top
     for _ in range(500):
         _held_quad(world, above)
         world.step()
-    gripped, on_pad = world.payload_contacts()
-    assert not gripped and on_pad and world.gripper_touch() == 0.0
-    assert abs(world.payload_above_pad()) < 1e-3
+    gripped, on_pad = gripper.contacts()
+    assert not gripped and on_pad and gripper.gripper_touch() == 0.0
+    assert abs(gripper.above_pad()) < 1e-3
     for k in range(1500):  # down onto it (1 mm into it), then up by 0.5 m
-        z = top + vehicles.GRIPPER_BELOW_M - 0.001 + min(0.5, max(0.0, (k - 300) * 0.002 * 0.4))
+        z = top + GRIPPER_BELOW_M - 0.001 + min(0.5, max(0.0, (k - 300) * 0.002 * 0.4))
         _held_quad(world, np.array([0.0, 0.0, z]))
         world.step()
-    gripped, on_pad = world.payload_contacts()
-    assert gripped and not on_pad and world.gripper_touch() > 20.0  # the cup's 30 N less the payload's weight
-    assert world.payload_above_pad() > 0.45
-    world.set_gripper(False)  # let go: it falls
+    gripped, on_pad = gripper.contacts()
+    assert gripped and not on_pad and gripper.gripper_touch() > 20.0  # the cup's 30 N less the payload's weight
+    assert gripper.above_pad() > 0.45
+    gripper.set_gripper(False)  # let go: it falls
     for _ in range(150):
-        _held_quad(world, np.array([0.0, 0.0, top + vehicles.GRIPPER_BELOW_M + 0.5]))
+        _held_quad(world, np.array([0.0, 0.0, top + GRIPPER_BELOW_M + 0.5]))
         world.step()
-    assert not world.payload_contacts()[0] and world.payload_above_pad() < 0.3
+    assert not gripper.contacts()[0] and gripper.above_pad() < 0.3
 
 
 def _braking(friction: float) -> tuple[float, float]:
@@ -96,13 +128,14 @@ def _braking(friction: float) -> tuple[float, float]:
     )
     plant = build(scenario).plant
     world = plant.world
+    payload = world.fixtures[0]
     for _ in range(100):
         plant.actuate(HOVER)
         plant.advance()
-    position, _ = world.payload_state()
+    position, _ = payload.state()
     body, yaw = world.car_pose()
     along = float((position[0:2] - body[0:2]) @ np.array([np.cos(yaw), np.sin(yaw)]))
-    return along, world.payload_above_pad()
+    return along, payload.above_pad()
 
 
 @pytest.mark.slow
@@ -230,3 +263,26 @@ def test_the_run_summary_says_how_the_grasp_went() -> None:
         "roof, held 9.6 s (2 attempts)" in summary(m, None, None)  # fmt: skip
     m["grasp"] = dict(m["grasp"], success=False, attempts=1, reason="slipped")
     assert "  grasp       failed: slipped (1 attempt)" in summary(m, None, None)
+
+
+def test_the_bench_summary_tabulates_the_grasp_from_the_fixture_s_table() -> None:
+    from quadtrack.loop.metrics import Metrics
+    from quadtrack.tools.report import Collected, summary_markdown
+
+    def trial(success: bool, attempts: int, lifted: float | None, held: float | None, reason: str | None) -> dict:
+        m = Metrics.failed("a", 0, "r", 1.0).to_dict() | {"status": "ok", "reason": None}
+        m["grasp"] = {"success": success, "attempts": attempts, "grasp_time_s": 10.1, "relative_speed_mps": 0.1,
+                      "position_error_m": 0.01, "lifted_m": lifted, "held_s": held, "reason": reason}  # fmt: skip
+        return m
+
+    collected = {"a": Collected([trial(True, 1, 0.6, 9.5, None), trial(False, 3, 0.2, 1.0, "dropped")])}
+    text = summary_markdown(["a"], collected, 3.0, 1, False)
+    assert "\nGrasp (from the truth: MuJoCo's payload body; held: the gripper on and touching it" in text
+    assert (
+        "| scenario | held | attempts | most attempts | lifted (m) | least lifted (m) | held (s) | least held (s) | "
+        "closing error (cm) | closing speed (m/s) | grasp (s) | failures |"
+    ) in text
+    row = next(line for line in text.splitlines() if line.startswith("| a | 1/2 |"))
+    assert row.endswith("| dropped x1 |") and "| 0.20 |" in row  # the least lifted of the two trials
+    tracking_only = {"a": Collected([Metrics.failed("a", 0, "r", 1.0).to_dict()])}
+    assert "Grasp (" not in summary_markdown(["a"], tracking_only, 3.0, 1, False)

@@ -209,3 +209,19 @@ def test_no_protocol_shares_its_implementation_s_name() -> None:
             if isinstance(node, ast.ClassDef):
                 classes.setdefault(node.name, []).append(name)
     assert {c: m for c, m in classes.items() if len(m) > 1} == {}
+
+
+@pytest.mark.parametrize("module", ["quadtrack.tools.cli", "quadtrack.tools.runner", "quadtrack.envs.track"])
+def test_one_pipeline_from_a_scenario_to_its_metrics(module: str) -> None:
+    """``quadtrack run``, the bench and sweep workers (the runner) and the Gym env each go through
+    ``quadtrack.loop.flight.Flight``: none builds the parts, the recorder or the metrics itself."""
+    graph = _import_graph()
+    assert "quadtrack.loop.flight" in graph[module]
+    names = {
+        a.name
+        for node in ast.walk(ast.parse(_modules()[module].read_text()))
+        if isinstance(node, ast.ImportFrom)
+        for a in node.names
+    }
+    assert not names & {"build", "scenario_metrics", "RerunRecorder", "DownCamera"}, names
+    assert "quadtrack.loop.build" not in graph[module]

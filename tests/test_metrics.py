@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadtrack.components.payload import Grasp
 from quadtrack.loop.closed_loop import Outcome, Trace
 from quadtrack.loop.metrics import (
     SETTLE_M,
     Algorithm,
-    Grasp,
     Landing,
     Metrics,
     PartRecord,

@@ -1,15 +1,21 @@
 """The nonlinear MPC (``quadtrack.control.nmpc``): its prediction model against MuJoCo's rollouts at 0, 30 and 45
 deg of tilt, its Jacobians against finite differences, the paper's run within the LMPC's accuracy, its params
-refused in one line, and no non-finite thrust ever (a failed QP falls back as the LMPC's does)."""
+(a frozen dataclass; the plugin's section derived from it) refused in one line, and no non-finite thrust ever (a
+failed QP falls back as the LMPC's does)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from quadtrack.builtins import NMPCSection
 from quadtrack.contracts import FlightState, Reference
 from quadtrack.control.linear_model import HoverModel
 from quadtrack.control.mpc import MPCConfig
@@ -145,6 +151,28 @@ def test_bad_params_are_refused_in_one_line(
     assert main(["run", str(PAPER), "--no-rrd", "--set", "controller.kind=nmpc", "--set", override]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
+
+
+def test_the_params_are_a_frozen_dataclass_and_the_plugins_section_is_derived_from_it() -> None:
+    assert dataclasses.is_dataclass(NMPCParams) and not hasattr(NMPCParams, "model_validate")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        NMPCParams().node_periods = 3  # type: ignore[misc]
+    fields = {f.name: f.default for f in dataclasses.fields(NMPCParams)}
+    assert {k: v.default for k, v in NMPCSection.model_fields.items()} == fields  # the same keys and defaults
+    given = {"node_periods": 3, "substeps": 2, "disturbance": "autopilot", "eps": 1e-4, "polish": False}
+    assert NMPCSection.model_validate(given).build(NMPCParams) == NMPCParams(**given)  # type: ignore[arg-type]
+
+
+def test_the_pure_packages_import_no_pydantic(tmp_path: Path) -> None:
+    """NMPCParams was the last pydantic model in quadtrack.control and quadtrack.estimation: every module of both,
+    imported in a fresh interpreter, leaves pydantic unimported (a scenario's section is derived from their
+    dataclasses on the simulator's side)."""
+    root = Path(__file__).resolve().parent.parent
+    modules = [f"quadtrack.{d}.{p.stem}" for d in ("control", "estimation") for p in sorted((root / d).glob("*.py"))]
+    code = "".join(f"import {m}\n" for m in modules if not m.endswith("__init__"))
+    code += "import sys\nprint(sorted(m for m in sys.modules if m.split('.')[0] in ('pydantic', 'pydantic_core')))\n"
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
+    assert "quadtrack.control.nmpc" in code and out.stdout.strip() == "[]"
 
 
 def test_a_horizon_its_intervals_do_not_divide_is_refused_in_one_line() -> None:

@@ -11,11 +11,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from quadtrack.components.payload import remove_gripper
 from quadtrack.errors import ConfigError
 from quadtrack.loop.build import build
 from quadtrack.paths import SCENARIOS, SCENE_XML
 from quadtrack.scenario import load_scenario
-from quadtrack.world.scene import VISUAL_GROUP, World, load_model, remove_gripper
+from quadtrack.world.scene import VISUAL_GROUP, World, load_model
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "straight_1.25.yaml"
 # a deck 1 m long (along the road, world x), 3 m wide, 10 cm thick, 0.70-0.80 m up: between the car's roof

@@ -133,23 +133,6 @@ class RandomDriver(Section):
         return CarProgram(tuple(ProgramSegment((k + 1) * dt, float(u[k, 0]), float(u[k, 1])) for k in range(n)))
 
 
-class PayloadConfig(Section):
-    """An object resting on the centre of the car's roof pad (the scenario's ``car.payload``): a cube that MuJoCo
-    simulates as a free body, carried by friction and contact alone, for the quad to pick up."""
-
-    mass_kg: Annotated[float, Field(gt=0.0, le=0.5), Setting("kg", "its mass (at most 0.5)")] = 0.2
-    size_m: Annotated[
-        float,
-        Field(ge=0.06, le=0.1),
-        Setting("m", "the cube's edge (0.06 to 0.1: it stands between the quad's feet, taller than they reach)"),
-    ] = 0.06
-    friction: Annotated[
-        float,
-        Field(gt=0.0, le=2.0),
-        Setting("", "its sliding friction coefficient against the roof pad and the gripper"),
-    ] = 0.8
-
-
 UNICYCLE = "unicycle"
 
 
@@ -190,10 +173,6 @@ class CarConfig(Section):
         Field(ge=0.0, le=1.0),
         Setting("SI^2", "Q = q I on `[x y yaw v]` per control period (flat ground: z stays 0)"),
     ] = 1.0e-6
-    payload: Annotated[
-        PayloadConfig | None,
-        Setting("", "an object on the roof pad for `quad.mission.kind: grasp` to pick up; none: the roof is bare"),
-    ] = None
 
     @field_validator("program")
     @classmethod

@@ -68,12 +68,12 @@ from quadtrack.contracts import (
     StepLog,
     no_lap,
 )
+from quadtrack.control.autopilot import frame_in_world
 from quadtrack.control.body_rates import RateGains, ctbr_wrench
 from quadtrack.control.linear_model import state_vector
-from quadtrack.geometry import pose_covariance_turned, quat_to_matrix, rpy_to_quat, wrap_angle
-from quadtrack.loop import build as factory
-from quadtrack.loop.closed_loop import Recorder, Stepper, Trace
-from quadtrack.loop.metrics import scenario_metrics
+from quadtrack.geometry import pose_covariance_turned
+from quadtrack.loop.closed_loop import Stepper, Trace
+from quadtrack.loop.flight import Flight, Recording
 from quadtrack.scenario import Scenario, load_scenario
 
 ENV_ID = "quadtrack/Track-v0"
@@ -161,30 +161,27 @@ class CommandSpace(spaces.Space[Any]):
         return False
 
 
-class _Tracker:
-    """The scenario's car estimator and predictor, built by ``factory.build`` as it builds the autopilot's: an
-    ``autopilot`` factory given to it takes them from the context (``PartContext.part``), as quadtrack's own
-    autopilot does. It stands in for no autopilot: only these two parts are used."""
+class _Policy:
+    """What stands in for the autopilot in a run the policy flies: it flies nothing (the env's ``step`` sends the
+    policy's commands) and, for the ``estimate`` observation, takes the scenario's car estimator and predictor
+    from the run's own build (``PartContext.part``), as quadtrack's own autopilot does."""
 
-    def __init__(self, scenario: Scenario, seed: int, horizon_times: FloatArray) -> None:
-        got: dict[str, Any] = {}
+    def __init__(self, horizon_times: FloatArray, mode_names: tuple[str, ...], track: bool) -> None:
+        self.horizon_times = np.asarray(horizon_times, dtype=float)
+        self.mode_names = mode_names
+        self._track = track
+        self.estimator: CarEstimator | None = None
+        self.predictor: Predictor | None = None
 
-        def parts(ctx: PartContext) -> Any:
+    def build(self, ctx: PartContext) -> Any:
+        if self._track:
             if ctx.part is None:
                 raise RuntimeError("the context offers no parts")
-            got["estimator"], got["predictor"] = ctx.part("estimator"), ctx.part("predictor")
-            return self
-
-        self.horizon_times = np.asarray(horizon_times, dtype=float)
-        self.mode_names: tuple[str, ...] = ()
-        factory.build(scenario, np.random.default_rng(seed), autopilot=parts)
-        if "predictor" not in got:
-            raise RuntimeError(f"the scenario's estimator or predictor could not be built for {scenario.label}")
-        self.estimator: CarEstimator = got["estimator"]
-        self.predictor: Predictor = got["predictor"]
+            self.estimator, self.predictor = ctx.part("estimator"), ctx.part("predictor")
+        return self
 
     def step(self, obs: Observation, lap: Any = no_lap) -> Any:
-        raise RuntimeError("the tracker flies nothing")
+        raise RuntimeError("the policy flies: nothing steps this stand-in")
 
 
 class TrackEnv(gym.Env[np.ndarray, Any]):
@@ -222,9 +219,11 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self.error_weight, self.effort_weight, self.crash_penalty = error_weight, effort_weight, crash_penalty
         self.rate_gains = rate_gains or RateGains()
         self._max_rates = np.asarray(max_rates_rps, dtype=float)
-        parts = factory.build(self.scenario)  # the spaces' sizes (a fresh plant is built at each reset)
+        parts = Flight(self.scenario).parts  # the spaces' sizes, the autopilot's horizon and what flies
         self.airframe = af = parts.config.allocator.airframe
         self._horizon_times = np.asarray(parts.autopilot.horizon_times, dtype=float)
+        self._mode_names = tuple(parts.autopilot.mode_names)
+        self._scenario_algorithm: dict[str, Any] = parts.algorithm
         self.fields = layout(observation, self._horizon_times.size)
         size = max(s.stop for s in self.fields.values())
         low, high = np.full(size, -np.inf), np.full(size, np.inf)
@@ -246,7 +245,8 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self._loop: Stepper | None = None
         self._metrics: dict[str, Any] | None = None
         self._algorithm: dict[str, Any] | None = None
-        self._tracker: _Tracker | None = None
+        self._tracker: _Policy | None = None
+        self._flight: Flight | None = None
         self._obs: Observation | None = None
         self._vector = np.zeros(size)
         self._frame: tuple[float, FloatArray] | None = None  # the latest frame's capture time and z
@@ -267,20 +267,17 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self._episode += 1
         self._frame, self._obs = None, None
         self._tracked, self._prediction = (None, None, None, ()), None
-        parts = factory.build(self.scenario, np.random.default_rng(self._seed))
-        self._algorithm = self._record(getattr(parts, "algorithm", None))
-        self._tracker = (
-            _Tracker(self.scenario, self._seed, self._horizon_times) if self.observation_mode == "estimate" else None
-        )
-        recorder: Recorder | None = None
+        # the run the policy flies: its plant built as ``quadtrack run`` builds it, the autopilot a stand-in
+        policy = _Policy(self._horizon_times, self._mode_names, self.observation_mode == "estimate")
+        recording = None
         if self.rrd is not None:
-            from quadtrack.loop.recording import RerunRecorder
-
             path = Path(self.rrd.format(seed=self._seed, episode=self._episode))
-            recorder = RerunRecorder(path, f"{self.scenario.label}-seed{self._seed}")
-        self._loop = loop = Stepper(
-            parts.plant, parts.config, parts.autopilot.horizon_times, tuple(parts.autopilot.mode_names), recorder
-        )
+            recording = Recording(path, f"{self.scenario.label}-seed{self._seed}")
+        flight = Flight(self.scenario, np.random.default_rng(self._seed), recording=recording, autopilot=policy.build)
+        self._flight = flight
+        self._algorithm = self._record(self._scenario_algorithm)
+        self._tracker = policy if policy.estimator is not None else None
+        self._loop = loop = flight.stepper(self._horizon_times, self._mode_names)
         obs = loop.observe()
         self._error = self._target_error(loop.truth)
         if obs is None:  # limits violated at the start, or a run of no steps
@@ -380,19 +377,20 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         """Step the estimator on this step's frame (a camera-frame one turned into a world pose with this step's
         state measurement) and predict the car's path at the horizon's times."""
         tracker = self._tracker
-        assert tracker is not None
+        assert tracker is not None and tracker.estimator is not None and tracker.predictor is not None
+        estimator, predictor = tracker.estimator, tracker.predictor
         frame, world = obs.frame, None
         if frame is None:
-            update = tracker.estimator.step(obs.t)
+            update = estimator.step(obs.t)
         else:
             world = np.asarray(frame.z, dtype=float)
             noise = None if frame.covariance is None else np.array(frame.covariance, dtype=float)
             if frame.frame == "body":
                 world, noise = self._in_world(obs, world, noise)
             if noise is None:
-                update = tracker.estimator.step(obs.t, world, frame.t_capture)
+                update = estimator.step(obs.t, world, frame.t_capture)
             else:  # the camera's own covariance of the frame, as quadtrack's autopilot gives it
-                update = tracker.estimator.step(obs.t, world, frame.t_capture, noise=noise)
+                update = estimator.step(obs.t, world, frame.t_capture, noise=noise)
         lap = self._loop.lap if self._loop is not None and not self._loop.done else no_lap  # none after the end
         lap("estimation")
         e = update.estimate
@@ -400,8 +398,8 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self._prediction = None
         if e is None:
             return
-        tracker.predictor.observe(e)
-        self._prediction = tracker.predictor.predict(self._horizon_times).positions
+        predictor.observe(e)
+        self._prediction = predictor.predict(self._horizon_times).positions
         lap("prediction")
         f = self.fields
         v[f["estimate_valid"]] = 1.0
@@ -417,12 +415,11 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         loop = self._loop
         assert loop is not None
         scene, s = loop.plant.scene, obs.state
-        body = quat_to_matrix(rpy_to_quat(*(float(c) for c in s.rpy_rad)))
-        camera = s.position_m + body @ np.asarray(scene.camera_position_body_m, dtype=float)
-        to_world = body @ np.asarray(scene.camera_rotation_body, dtype=float)
-        out = np.empty(4)
-        out[0:3] = camera + to_world @ z[0:3]
-        out[3] = wrap_angle(float(s.rpy_rad[2]) + float(z[3]))
+        mount = (
+            np.asarray(scene.camera_position_body_m, dtype=float),
+            np.asarray(scene.camera_rotation_body, dtype=float),
+        )
+        out, to_world = frame_in_world(s.position_m, s.rpy_rad, *mount, z)
         return out, None if noise is None else pose_covariance_turned(noise, to_world)
 
     def _effort(self, thrusts_n: FloatArray) -> float:
@@ -475,9 +472,10 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         if status is not None and reason is not None and not loop.done:
             loop.stop(status, f"{reason} (t = {loop.trace.steps * loop.dt:.2f} s)")
         outcome = loop.finish()
-        self._metrics = scenario_metrics(
-            self.scenario, loop.trace, outcome, self.scenario.label, self._seed, self.overrides, self._algorithm
-        ).to_dict()
+        assert self._flight is not None and self._algorithm is not None
+        self._metrics = self._flight.metrics(
+            loop.trace, outcome, seed=self._seed, overrides=self.overrides, algorithm=self._algorithm
+        )
 
 
 class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):

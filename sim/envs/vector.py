@@ -26,7 +26,8 @@ apart from the world's own and applied as ``--set`` overrides.
 
 What it cannot step (the scenario is checked when the worlds are made): the rendered camera, the quad's own state
 estimate (``quad.sensing``) and other sensors (they sample inside a control period), a car model other than the
-unicycle, a payload, and a randomized key that changes the compiled model (the airframe, occluders) or the rates.
+unicycle, a fixture the scenario fits (``quadtrack.fixtures``), and a randomized key that changes the compiled model
+(the airframe, occluders) or the rates.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ from quadtrack.control.body_rates import RateGains
 from quadtrack.errors import ConfigError
 from quadtrack.geometry import quat_to_rpy
 from quadtrack.loop.build import HORIZON_MARGIN_S
+from quadtrack.plugins import fixtures
 from quadtrack.scenario import Scenario, apply_overrides, read_yaml, validate
 from quadtrack.world.aero import Air
 from quadtrack.world.plant import CAR_EASE_S, GEAR_SWITCH_N
@@ -174,8 +176,10 @@ def check(scenario: Scenario, base: Scenario | None = None) -> None:
         problems.append(("sensors", "the vector env steps no further sensors"))
     if getattr(scenario.car, "kind", "unicycle") != "unicycle":
         problems.append(("car.kind", "the vector env steps the unicycle only"))
-    if scenario.car.payload is not None:
-        problems.append(("car.payload", "the vector env steps no payload"))
+    for cls in fixtures():  # an object the scenario puts in the world, by the car key that asks for it
+        asked = [key for key in getattr(cls, "car_keys", {}) if getattr(scenario.car, key, None) is not None]
+        if asked:
+            problems.append((f"car.{asked[0]}", f"the vector env steps no fixture ({cls.__name__})"))
     if base is not None:
         if scenario.rates_hz != base.rates_hz:
             problems.append(("rates_hz", "every world must run the same rates"))

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
+import mujoco
 import numpy as np
 
 from quadtrack import plugins
 from quadtrack.components.shim import Camera
 from quadtrack.contracts import (
+    Airframe,
     Autopilot,
     CarContext,
     CarEstimator,
@@ -30,7 +35,16 @@ from quadtrack.loop.closed_loop import LoopConfig, Outcome, Recorder, Trace, run
 from quadtrack.scenario import Scenario
 from quadtrack.world.aero import Air
 from quadtrack.world.plant import Plant
-from quadtrack.world.scene import AirframeChanges, World, camera_fov_deg, car_marker, load_model, read_airframe
+from quadtrack.world.scene import (
+    AirframeChanges,
+    SceneDescription,
+    World,
+    camera_fov_deg,
+    car_marker,
+    describe,
+    load_model,
+    read_airframe,
+)
 
 # A random drive is drawn this far past the run's end, so that a predictor given the car's future inputs
 # (estimator.inputs: known) has them over its whole horizon at the last step.
@@ -82,14 +96,14 @@ def build(
     rates = scenario.rates_hz.to_config()
     rng = np.random.default_rng(scenario.seed) if rng is None else rng
     car_rng, camera_rng, driver_rng, air_rng, sensor_rng = rng.spawn(5)
-    world = World(
-        load_model(
-            rates.physics_hz,
-            changes=scenario.quad.airframe_changes(),
-            payload=scenario.car.payload,
-            occluders=scenario.world.occluders,
-        )
+    fitted = tuple(cls(scenario) for cls in plugins.fixtures())  # what the scenario puts in the world
+    model, scene = compiled(
+        rates.physics_hz,
+        changes=scenario.quad.airframe_changes(),
+        occluders=scenario.world.occluders,
+        fixtures=fitted,
     )
+    world = World(model, fitted)
 
     car_context = CarContext(
         rates.physics_dt,
@@ -118,14 +132,14 @@ def build(
         name: component("sensor", section.kind, section.params, sensor_context(stream))
         for (name, section), stream in zip(scenario.sensors.items(), streams, strict=True)
     }
-    plant = Plant(world, car, camera, sensor, rates, air, others)
+    plant = Plant(world, car, camera, sensor, rates, air, others, scene)
     q = scenario.quad.start
     world.set_quad_pose(np.array([q.x_m, q.y_m, q.z_m]), yaw_to_quat(math.radians(q.yaw_deg)))
 
     # the autopilot is told the nominal airframe (the MJCF as written, with its motors' lag), whatever the
     # plant's model error
     nominal = AirframeChanges(rotor_time_constant_s=scenario.quad.rotor_time_constant_s)
-    airframe = read_airframe(load_model(rates.physics_hz, changes=nominal))
+    airframe = nominal_airframe(rates.physics_hz, nominal)
     scene = plant.scene
     mounting = Mounting(
         camera_position_body_m=tuple(float(c) for c in scene.camera_position_body_m),  # type: ignore[arg-type]
@@ -135,6 +149,7 @@ def build(
         camera_fov_deg=_camera_fov(scenario, world),
         car_marker_height_m=marker_height,
         car_marker_side_m=marker_side,
+        fitted=tuple((name, float(value)) for f in fitted for name, value in f.mounting().items()),
     )
     given: dict[str, Callable[..., Any] | None] = {
         "estimator": estimator, "predictor": predictor, "controller": controller, "autopilot": autopilot,
@@ -172,6 +187,37 @@ def build(
         landing=scenario.quad.mission.kind == "land",
     )
     return Parts(plant, flight, config, plugins.algorithm_record(scenario.algorithm(), used))
+
+
+_COMPILED: dict[str, tuple[mujoco.MjModel, SceneDescription]] = {}  # the scenes compiled, by what from
+_KEEP = 8  # how many
+
+
+def compiled(physics_hz: int, **options: Any) -> tuple[mujoco.MjModel, SceneDescription]:
+    """The scene compiled as ``load_model(physics_hz, **options)`` compiles it, and its description, once a
+    process: the compile is most of a build's time, and runs of one shape (bench and sweep workers, the Gym env's
+    resets) share it. Each call returns a copy of the model: a run's world changes its model (collision flags, the
+    rendered camera's texture)."""
+    key = repr((physics_hz, sorted(options.items())))  # the options' reprs state every field
+    if key not in _COMPILED:
+        while len(_COMPILED) >= _KEEP:
+            _COMPILED.pop(next(iter(_COMPILED)))
+        model = load_model(physics_hz, **options)
+        _COMPILED[key] = model, describe(model)
+    model, scene = _COMPILED[key]
+    return copy.copy(model), scene
+
+
+@functools.cache
+def nominal_airframe(physics_hz: int, changes: AirframeChanges) -> Airframe:
+    """The airframe the autopilot is told (the MJCF as written, with ``changes``), read once a process; its
+    arrays are read-only (one object serves every run)."""
+    airframe = read_airframe(load_model(physics_hz, changes=changes))
+    for f in dataclasses.fields(airframe):
+        value = getattr(airframe, f.name)
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return airframe
 
 
 def component(role: plugins.Role, kind: str, params: Mapping[str, Any], context: object) -> Any:

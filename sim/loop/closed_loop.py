@@ -21,7 +21,7 @@ import numpy as np
 
 from quadtrack.contracts import PHASES, Autopilot, Command, FloatArray, Observation, StepLog, TraceColumn
 from quadtrack.control.allocation import Allocator
-from quadtrack.plugins import PluginFault
+from quadtrack.plugins import PluginFault, fixtures
 from quadtrack.world.limits import Limits
 from quadtrack.world.timing import Rates
 
@@ -87,8 +87,8 @@ class Step:
     log: StepLog
     wrench: FloatArray  # the commanded wrench [Fz, tau]
     applied: FloatArray  # the rotor thrusts applied (clipped)
-    gripper: bool = False  # the gripper commanded on
     components: Mapping[str, object] = field(default_factory=dict)  # the world components' columns, by full name
+    fixtures: Mapping[str, object] = field(default_factory=dict)  # the fixtures' columns, by name
 
 
 MODES = "modes"  # a column dimension: one per estimator mode
@@ -194,35 +194,17 @@ COLUMNS: tuple[Column, ...] = (
         lambda s: s.truth.other_contact,
         bool,
     ),
-    Column("gripper", (), "", "the gripper commanded on", lambda s: s.gripper, bool),
-    Column(
-        "gripper_contact",
-        (),
-        "",
-        "the gripper's contact switch (what the autopilot senses)",
-        lambda s: s.obs.gripper_contact,
-        bool,
-    ),
-    Column(
-        "payload_pos",
-        (3,),
-        "m",
-        "the truth: the payload's centre (NaN: no payload)",
-        lambda s: s.truth.payload_position,
-    ),
-    Column("payload_vel", (3,), "m/s", "the truth: its velocity", lambda s: s.truth.payload_velocity),
-    Column(
-        "payload_above_pad",
-        (),
-        "m",
-        "the truth: the payload's lowest point above the car pad's surface",
-        lambda s: s.truth.payload_above_pad_m,
-    ),
-    Column("gripped", (), "", "the truth: the gripper's pad touches the payload", lambda s: s.truth.gripped, bool),
-    Column(
-        "payload_on_pad", (), "", "the truth: the payload touches the car's pad", lambda s: s.truth.payload_on_pad, bool
-    ),
 )
+
+
+def _fixture_column(declared: TraceColumn) -> Column:
+    """A fixture's declared column as the trace keeps it, under its own name, in every run's trace."""
+    name = declared.name
+    return Column(name, declared.shape, declared.unit, declared.meaning, lambda s: s.fixtures.get(name), declared.dtype)
+
+
+# the fixtures' columns (``quadtrack.contracts.Fixture``: every registered one's, in every run) after the core's
+COLUMNS += tuple(_fixture_column(c) for cls in fixtures() for c in cls.columns)
 COLUMN = {c.name: c for c in COLUMNS}
 
 
@@ -482,12 +464,13 @@ class Stepper:
         thrusts = allocator.clip(requested)
         if np.any(np.abs(thrusts - requested) > CLIP_TOLERANCE_N):
             self.clipped += 1
-        self.applied = applied = plant.actuate(thrusts, command.gripper)
+        self.applied = applied = plant.actuate(thrusts, command)
         wrench = allocator.command_wrench(command)
         clock("actuation")
         trace = self.trace
         rows = self._component_rows
-        trace.append(Step(t, truth, target, obs, log, wrench, applied, command.gripper, rows), plant.last_frame_outlier)
+        step = Step(t, truth, target, obs, log, wrench, applied, rows, plant.fixture_rows())
+        trace.append(step, plant.last_frame_outlier)
         # a block's end (its paths are overwritten next), or WRITE_EVERY_S since the last write (a slow run)
         now = time.perf_counter()
         if trace.steps % BLOCK_ROWS == 0 or now - self._written_at >= WRITE_EVERY_S:

@@ -18,14 +18,15 @@ import tempfile
 import typing
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, create_model
 
-from quadtrack.contracts import PHASES
+from quadtrack.contracts import CHATTER_S, PHASES
 from quadtrack.geometry import wrap_angles
 from quadtrack.loop.closed_loop import TRACKING, Outcome, Trace
+from quadtrack.plugins import fixtures
 
 if TYPE_CHECKING:  # the metrics read a scenario's settings, not its schema
     from quadtrack.scenario import Scenario
@@ -191,33 +192,8 @@ class Landing(_Part):
     reason: str | None = _f("", "why it failed: timed out, missed, bounced, slid off, tipped (null on success)")
 
 
-class Grasp(_Part):
-    """How a grasp went (runs with ``quad.mission.kind: grasp``), from the truth: MuJoCo's payload body and its
-    contacts with the gripper and the car's pad."""
-
-    success: bool = _f(
-        "",
-        "the payload was held (the gripper on and touching it, the payload off the car's pad) for at least 3 s "
-        "without a break and lifted at least 0.5 m above the pad meanwhile",
-    )
-    attempts: int = _f("", "descents the autopilot began (a miss climbs back and tries again)")
-    grasp_time_s: float | None = _f(
-        "s", "when the gripper, on, closed on the payload it then held longest (null: it never closed on it)"
-    )
-    relative_speed_mps: float | None = _f("m/s", "the quad's speed relative to the payload at that instant")
-    position_error_m: float | None = _f("m", "the quad's centre (over the gripper) to the payload's, horizontal, then")
-    lifted_m: float | None = _f("m", "the payload's lowest point's greatest height above the pad while held")
-    held_s: float | None = _f("s", "how long it was held (gaps under 0.1 s are contact chatter)")
-    reason: str | None = _f(
-        "",
-        "why it failed: missed (the gripper never held it), slipped (it slid off the car, or out of the gripper "
-        "before it was lifted 5 cm), dropped (it fell from the gripper later), timed out (still held at the end, "
-        "not yet long or high enough; or never reached) (null on success)",
-    )
-
-
-class Metrics(_Part):
-    """One run's metrics."""
+class RunMetrics(_Part):
+    """One run's metrics (``Metrics``: these and, after ``landing``, each fixture's section and ``components``)."""
 
     schema_version: int = _f(
         "", "version of this contract (fields are only added; 2 renamed two keys of stages_s, see there)"
@@ -259,15 +235,9 @@ class Metrics(_Part):
     landing: Landing | None = Field(
         default=None, description="a landing run's outcome (null for tracking runs, whose metrics cover the run)"
     )
-    grasp: Grasp | None = Field(default=None, description="a grasp run's outcome (null for other missions)")
-    components: dict[str, Any] | None = Field(
-        default=None,
-        description="the world components' own sections (a car model's or a sensor's `summary`), by `car` and "
-        "`sensors.NAME` (null: none gives one)",
-    )
 
     @classmethod
-    def failed(cls, scenario: str, seed: int, reason: str, wall_time_s: float, world: WorldKind = "ideal") -> Metrics:
+    def failed(cls, scenario: str, seed: int, reason: str, wall_time_s: float, world: WorldKind = "ideal") -> Self:
         """The record of a run that could not produce any metrics (an error inside it): status ``error``."""
         nulls: dict[str, Any] = {name: None for name in Tracking.model_fields}
         return cls(
@@ -292,6 +262,32 @@ class Metrics(_Part):
     def to_dict(self) -> dict[str, Any]:
         """The JSON object (plain dicts, lists and numbers)."""
         return self.model_dump(mode="json")
+
+
+COMPONENTS_MEANING = (
+    "the world components' own sections (a car model's or a sensor's `summary`), by `car` and `sensors.NAME` (null: "
+    "none gives one)"
+)
+
+
+def _with_sections() -> type[RunMetrics]:
+    """``Metrics``: ``RunMetrics``, then each fixture's section (``Fixture.section``, its ``section_model``; null but
+    for its mission's runs), then ``components``."""
+    sections: dict[str, Any] = {
+        cls.section: (cls.section_model | None, Field(default=None, description=cls.section_meaning))
+        for cls in fixtures()
+    }
+    sections["components"] = (dict[str, Any] | None, Field(default=None, description=COMPONENTS_MEANING))
+    return create_model("Metrics", __base__=RunMetrics, __doc__="One run's metrics.", __module__=__name__, **sections)
+
+
+if TYPE_CHECKING:
+
+    class Metrics(RunMetrics):
+        components: dict[str, Any] | None = None
+
+else:
+    Metrics = _with_sections()
 
 
 def dotted_keys(metrics: dict[str, Any], prefix: str = "") -> set[str]:
@@ -465,7 +461,9 @@ def compute(
     ``max_steady_error_m``, or never within ``SETTLE_M`` of its target) gets the status ``not_tracking``. A
     landing run's tracking figures cover its tracking part (before the landing began); ``landing`` says how
     the landing went."""
-    k = tracking_steps(trace, mission in ("land", "grasp"))
+    # each fixture's outcome of a run of its mission (null for the others)
+    sections = {cls.section: cls.outcome(trace) if mission == cls.mission else None for cls in fixtures()}
+    k = tracking_steps(trace, mission == "land" or any(v is not None for v in sections.values()))
     err = tracking_error(trace)[:k]
     norm = np.linalg.norm(err, axis=1) if k else np.zeros(0)
     half = steady_start(k)
@@ -547,7 +545,7 @@ def compute(
         overrides=list(overrides),
         algorithm=Algorithm.model_validate(algorithm) if algorithm is not None else None,
         landing=landing_outcome(trace) if mission == "land" else None,
-        grasp=grasp_outcome(trace) if mission == "grasp" else None,
+        **sections,
         components=dict(outcome.components) or None,
     )
 
@@ -592,7 +590,6 @@ def scenario_metrics(
 
 
 STAY_S = 2.0  # a landing succeeds when the quad stands on the pad this long after touchdown
-CHATTER_S = 0.1  # feet off the pad for less than this is contact chatter, not a bounce
 TIPPED_DEG = 30.0
 
 
@@ -663,89 +660,6 @@ def landing_outcome(trace: Trace) -> Landing:
         vertical_speed_mps=float(abs(rel_v[2])),
         horizontal_speed_mps=float(np.hypot(rel_v[0], rel_v[1])),
         stayed_s=stayed,
-        reason=reason,
-    )
-
-
-HOLD_S = 3.0  # a grasp succeeds when the payload is held this long ...
-LIFT_M = 0.5  # ... and lifted this high above the car's pad meanwhile
-SLIPPED_BELOW_M = 0.05  # a payload that left the gripper before it was lifted this high slipped out of it
-OFF_THE_CAR_M = -0.02  # a payload this far below the pad's surface has left the car
-
-
-def _stretches(mask: np.ndarray, gap: int) -> list[tuple[int, int]]:
-    """The runs of True in ``mask`` as (first, last) steps, gaps shorter than ``gap`` steps bridged."""
-    stretches: list[tuple[int, int]] = []
-    for k in np.flatnonzero(mask):
-        if stretches and k - stretches[-1][1] <= gap:
-            stretches[-1] = (stretches[-1][0], int(k))
-        else:
-            stretches.append((int(k), int(k)))
-    return stretches
-
-
-def grasp_outcome(trace: Trace) -> Grasp:
-    """How a grasp went, from the truth the trace kept: when the gripper closed on the payload, how fast and how
-    far off, how long it was held off the car's pad and how high, and why it failed."""
-    t, phase = trace.view("t"), trace.view("phase")
-    descend = PHASES.index("descend")
-    attempts = int(np.count_nonzero((phase == descend) & (np.r_[-1, phase[:-1]] != descend)))
-    closed = trace.view("gripper") & trace.view("gripped")  # the gripper on, touching the payload
-    above = trace.view("payload_above_pad")
-    held = closed & ~trace.view("payload_on_pad")
-    gap = max(1, math.ceil(CHATTER_S / trace.dt))
-    stretches = _stretches(held, gap)
-    off_car = bool(np.any(above < OFF_THE_CAR_M))
-
-    def closing(before: int) -> int:
-        """The first step of the closed stretch that holds step ``before``."""
-        k = before
-        while k > 0 and closed[k - 1]:
-            k -= 1
-        return k
-
-    if stretches:
-        first, last = max(stretches, key=lambda s: t[s[1]] - t[s[0]])
-        held_s = float(t[last] - t[first]) + trace.dt
-        lifted = float(np.nanmax(above[first : last + 1]))
-        k0 = closing(first)
-        if held_s >= HOLD_S - 1e-9 and lifted >= LIFT_M:
-            reason = None
-        elif last >= trace.steps - 1 - gap:
-            reason = "timed out"
-        else:
-            reason = "dropped" if lifted >= SLIPPED_BELOW_M else "slipped"
-    else:
-        held_s, lifted = None, None
-        touched = np.flatnonzero(closed)
-        k0 = int(touched[0]) if touched.size else -1
-        if k0 >= 0 and closed[-1]:
-            reason = "timed out"
-        elif k0 >= 0 or off_car:
-            reason = "slipped"
-        else:
-            reason = "missed" if attempts else "timed out"
-    if k0 < 0:
-        return Grasp(
-            success=False,
-            attempts=attempts,
-            grasp_time_s=None,
-            relative_speed_mps=None,
-            position_error_m=None,
-            lifted_m=lifted,
-            held_s=held_s,
-            reason=reason,
-        )
-    rel_v = trace.view("quad_vel")[k0] - trace.view("payload_vel")[k0]
-    offset = trace.view("quad_pos")[k0, 0:2] - trace.view("payload_pos")[k0, 0:2]
-    return Grasp(
-        success=reason is None,
-        attempts=attempts,
-        grasp_time_s=float(t[k0]),
-        relative_speed_mps=float(np.linalg.norm(rel_v)),
-        position_error_m=float(np.hypot(*offset)),
-        lifted_m=lifted,
-        held_s=held_s,
         reason=reason,
     )
 

@@ -25,9 +25,8 @@ sent again once the landing began). From then on the quad's target is the pad: t
 height above the pad and its distance from the pad's centre (cm), and on an axis of its own how many feet stand
 on the pad; the events give the phases, the touchdown and the landing's outcome as the metrics judge it.
 
-A run with a payload on the car draws it and adds a "Grasp" tab (the blueprint is sent again at its first rows):
-the payload's height above the pad, the gripper on, its switch and the payload held, and the load (the
-disturbance estimate's d_z); the events give the grasp's phases, the gripper's closing and the outcome.
+A fixture's panel (``Fixture.panel``, quadtrack's own fixture's among them) adds what it draws and a tab of its own once
+its rows show it is there (the blueprint is sent again then), handed Rerun by the recorder.
 """
 
 from __future__ import annotations
@@ -41,17 +40,17 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from quadtrack.contracts import PHASES
+from quadtrack.contracts import PHASE_NOTES, PHASES
 from quadtrack.geometry import matrices_to_quats, quat_to_matrix, yaws_to_quats
 from quadtrack.loop.closed_loop import TRACKING, Outcome, Trace
 from quadtrack.loop.metrics import (
-    grasp_outcome,
     landing_outcome,
     steady_start,
     tracking_error,
     tracking_steps,
     umask_mode,
 )
+from quadtrack.plugins import fixtures
 from quadtrack.world.scene import GeomShape, SceneDescription
 
 APP_ID = "quadtrack"
@@ -105,11 +104,12 @@ def blueprint(
     camera_images: bool = False,
     landing: bool = False,
     steady_s: tuple[float, float] | None = None,
-    grasp: bool = False,
+    tabs: tuple[Any, ...] = (),
 ) -> rrb.Blueprint:
     """The default layout: the world (eye on the quad), the error plots in cm, the rest in tabs (with a landing,
-    its first tab the feet's height above the pad and distance from its centre, and the feet on it). The steady
-    half's panel shows ``steady_s`` (from, to; a landing run's, once known), else the run's second half."""
+    its first tab the feet's height above the pad and distance from its centre, and the feet on it; then the
+    fixtures' panels' ``tabs``). The steady half's panel shows ``steady_s`` (from, to; a landing run's, once
+    known), else the run's second half."""
     eye = rrb.EyeControls3D(
         kind=rrb.Eye3DKind.Orbital,
         tracking_entity="world/quad/eye",
@@ -152,17 +152,6 @@ def blueprint(
         row_shares=[1, 1],
         name="Landing",
     )
-    grasp_tab = rrb.Vertical(  # a grasp run's (a payload on the car): its truth, the gripper, the load
-        rrb.TimeSeriesView(name="Grasp: payload above the pad (cm)", origin="/plots/grasp/cm"),
-        rrb.TimeSeriesView(
-            name="Gripper on, its switch, the payload held (truth): 0 / 1",
-            origin="/plots/grasp/state",
-            axis_y=rrb.ScalarAxis(range=(-0.1, 3.4), zoom_lock=True),
-        ),
-        rrb.TimeSeriesView(name="Load: the disturbance estimate's d_z (m/s^2)", origin="/plots/grasp/load"),
-        row_shares=[1, 1, 1],
-        name="Grasp",
-    )
     plots = rrb.Vertical(
         rrb.TimeSeriesView(
             name="Tracking error (cm), whole run",
@@ -177,7 +166,7 @@ def blueprint(
         ),
         rrb.Tabs(
             *([landing_tab] if landing else []),
-            *([grasp_tab] if grasp else []),
+            *tabs,
             rrb.TimeSeriesView(
                 name="Estimation and prediction error (cm)",
                 contents=["/plots/estimation_error/**", "/plots/prediction_error/**"],
@@ -219,7 +208,7 @@ class RerunRecorder:
         self._scene: SceneDescription | None = None
         self._duration_s = 0.0
         self._landing_began = False  # the blueprint has been sent again with the landing run's steady half
-        self._grasp = False  # a payload is on the car: the grasp tab is in the blueprint
+        self._panels: list[Any] = []  # the fixtures' panels shown (their tabs in the blueprint)
         self._trace: Trace | None = None  # the run's trace: the predicted car drawn over a picture
         self._picture_t: float | None = None  # the capture time of the last picture logged
         self._pinhole = False  # the camera's pinhole is logged (from the first picture's size)
@@ -237,6 +226,7 @@ class RerunRecorder:
         rec.send_recording_name(self.name)
         self._rec, self._scene, self._duration_s, self._trace = rec, scene, duration_s, trace
         self._landing_began = False
+        self._panels = []
         self._picture_t, self._pinhole = None, False
         _static(rec, scene, trace, self.wants_images)
         rec.flush()
@@ -305,12 +295,16 @@ class RerunRecorder:
         _rows(rec, trace, scene, start, stop)
         self._frames = _frames(rec, trace, self._frames, everything=False)
         self._steady_of_landing(rec, trace)
-        if not self._grasp and bool(np.isfinite(trace.column("payload_pos")[start, 0])):
-            self._grasp = True  # the blueprint again, with the grasp tab
-            rec.send_blueprint(blueprint(self._duration_s, self.wants_images, trace.landing, grasp=True))
-        if self._grasp:
-            _grasp(rec, trace, self._scene_roof(), start, stop)
+        shown = [panel for panel in _panels() if panel not in self._panels and panel.wanted(trace, start)]
+        if shown:  # the blueprint again, with their tabs
+            self._panels += shown
+            rec.send_blueprint(blueprint(self._duration_s, self.wants_images, trace.landing, tabs=self._tabs()))
+        for panel in self._panels:
+            panel.write(rec, rr, trace, self._scene_roof(), start, stop)
         rec.flush()  # into the file now: a killed run keeps every row written (the loop writes at least every 1 s)
+
+    def _tabs(self) -> tuple[Any, ...]:
+        return tuple(panel.tab(rrb) for panel in self._panels)
 
     def _scene_roof(self) -> float:
         return float(self._scene.car_roof_m) if self._scene is not None else 0.25
@@ -325,7 +319,7 @@ class RerunRecorder:
         self._landing_began = True
         t = trace.column("t")
         steady_s = (float(t[steady_start(k)]), float(t[max(k - 1, 0)]))
-        rec.send_blueprint(blueprint(self._duration_s, self.wants_images, True, steady_s))
+        rec.send_blueprint(blueprint(self._duration_s, self.wants_images, True, steady_s, self._tabs()))
 
     def end(self, trace: Trace, outcome: Outcome) -> None:
         rec = self._rec
@@ -336,8 +330,8 @@ class RerunRecorder:
             _status(rec, trace, outcome)
             if trace.landing:
                 _landing_events(rec, trace)
-            if self._grasp:
-                _grasp_events(rec, trace)
+            for panel in self._panels:
+                panel.end(rec, rr, trace)
             rec.flush()
             rec.disconnect()
             os.replace(self.partial, self.path)
@@ -611,91 +605,6 @@ def _landing(
         rec.send_columns("events", indexes=at, columns=rr.TextLog.columns(text=text, level=level))
 
 
-PHASE_NOTES = {
-    "grip": " (the gripper's switch closed: the gripper on)",
-    "lift": " (rising with the payload to the offset, the switch checked)",
-    "carry": " (tracking with the payload)",
-    "approach": " (holding the offset over the car's centre)",
-    "descend": " (a descent begins)",
-    "landed": " (the gear's switches closed, level: rotors idle)",
-    "climb": " (the descent aborted: back up to the offset)",
-}
-
-
-def _grasp(rec: rr.RecordingStream, trace: Trace, roof_m: float, start: int, stop: int) -> None:
-    """A grasp run's rows: the payload's height above the pad (cm, the truth), the gripper commanded on, its
-    switch (what the autopilot senses), the payload held (the truth: touching the gripper, off the pad), the
-    disturbance estimate's d_z (the payload's weight once lifted), the payload drawn, and the phases as events."""
-    sl = slice(start, stop)
-    t = trace.column("t")[sl]
-    times = [rr.TimeColumn("sim_time", duration=t), rr.TimeColumn("step", sequence=np.arange(start, stop))]
-    if start == 0:
-        rec.log(
-            "plots/grasp/cm/above_pad",
-            rr.SeriesLines(names="payload above the pad", colors=[230, 80, 180]),
-            static=True,
-        )
-        names = ["gripper on (+2)", "gripper's switch (+1)", "held (truth)"]
-        colors = [[90, 160, 255], [255, 200, 0], [120, 220, 120]]
-        rec.log("plots/grasp/state", rr.SeriesLines(names=names, colors=colors), static=True)
-        rec.log("plots/grasp/load", rr.SeriesLines(names="d_z", colors=[255, 255, 255]), static=True)
-        half = max(0.005, float(trace.column("payload_pos")[0, 2]) - roof_m)  # it starts resting on the roof
-        box = rr.Boxes3D(half_sizes=[[half] * 3], colors=[[255, 150, 0]], fill_mode="solid")
-        rec.log("world/payload", box, static=True)
-    above = CM * trace.column("payload_above_pad")[sl]
-    rec.send_columns("plots/grasp/cm/above_pad", indexes=times, columns=rr.Scalars.columns(scalars=above))
-    held = trace.column("gripped")[sl] & ~trace.column("payload_on_pad")[sl]
-    state = np.column_stack(
-        [2.0 + trace.column("gripper")[sl], 1.0 + trace.column("gripper_contact")[sl], held.astype(float)]
-    )
-    rec.send_columns("plots/grasp/state", indexes=times, columns=rr.Scalars.columns(scalars=state))
-    load = trace.column("disturbance")[sl, 2]
-    rec.send_columns("plots/grasp/load", indexes=times, columns=rr.Scalars.columns(scalars=load))
-    rec.send_columns(
-        "world/payload", indexes=times, columns=rr.Transform3D.columns(translation=trace.column("payload_pos")[sl])
-    )
-    before = int(trace.column("phase")[start - 1]) if start > 0 else TRACKING
-    phases = np.r_[before, trace.column("phase")[sl].astype(int)]
-    steps = start + np.flatnonzero(phases[1:] != phases[:-1])
-    if steps.size:
-        at = [rr.TimeColumn("sim_time", duration=trace.column("t")[steps]), rr.TimeColumn("step", sequence=steps)]
-        names = [PHASES[int(trace.column("phase")[k])] for k in steps]
-        text = [f"grasp: {name}{PHASE_NOTES.get(name, '')}" for name in names]
-        level = ["WARN" if name == "climb" else "INFO" for name in names]
-        rec.send_columns("events", indexes=at, columns=rr.TextLog.columns(text=text, level=level))
-
-
-def _grasp_events(rec: rr.RecordingStream, trace: Trace) -> None:
-    """The grasp's closing and outcome, as the metrics judge them from the truth."""
-    if not trace.steps:
-        return
-    g = grasp_outcome(trace)
-    t = trace.column("t")
-    events: list[tuple[float, int, str, str]] = []
-    if g.grasp_time_s is not None:
-        k = int(np.argmin(np.abs(t[: trace.steps] - g.grasp_time_s)))
-        text = (
-            f"gripper closed on the payload (truth): {CM * (g.position_error_m or 0.0):.1f} cm off its centre, "
-            f"{g.relative_speed_mps or 0.0:.2f} m/s relative to it"
-        )
-        events.append((g.grasp_time_s, k, text, "INFO"))
-    end = trace.steps - 1
-    if g.success:
-        text = (
-            f"grasped (truth): held {g.held_s:.1f} s, lifted {g.lifted_m:.2f} m above the pad, {g.attempts} attempt(s)"
-        )
-    else:
-        text = f"grasp failed (truth): {g.reason} after {g.attempts} attempt(s)"
-    events.append((float(t[end]), end, text, "INFO" if g.success else "WARN"))
-    at = [
-        rr.TimeColumn("sim_time", duration=[e[0] for e in events]),
-        rr.TimeColumn("step", sequence=[e[1] for e in events]),
-    ]
-    rec.send_columns(
-        "events", indexes=at, columns=rr.TextLog.columns(text=[e[2] for e in events], level=[e[3] for e in events])
-    )
-
-
 def _landing_events(rec: rr.RecordingStream, trace: Trace) -> None:
     """The touchdown and the landing's outcome, as the metrics judge them from the truth."""
     if not trace.steps:
@@ -774,3 +683,8 @@ def ellipsoid_axes(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vecs = np.where(np.linalg.det(vecs)[:, None, None] < 0, vecs * np.array([1, 1, -1]), vecs)
     half = 2.0 * np.sqrt(np.maximum(vals, 1e-12))
     return half, _xyzw(matrices_to_quats(vecs))
+
+
+def _panels() -> tuple[Any, ...]:
+    """The registered fixtures' recording panels (``Fixture.panel``)."""
+    return tuple(panel for cls in fixtures() if (panel := getattr(cls, "panel", None)) is not None)

@@ -276,9 +276,9 @@ def run_name(label: str, seed: int, overrides: Sequence[str], algorithm: str = "
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from quadtrack.loop.build import build
-    from quadtrack.loop.closed_loop import NullRecorder, finishing, stoppable
-    from quadtrack.loop.metrics import scenario_metrics, write_json
+    from quadtrack.loop.closed_loop import finishing, stoppable
+    from quadtrack.loop.flight import Flight, Recording
+    from quadtrack.loop.metrics import write_json
     from quadtrack.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.overrides, args.seed)
@@ -291,28 +291,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_output(args.metrics, "metrics", [args.scenario, *([rrd] if rrd else [])])
     if args.camera_images and rrd is None:
         raise ConfigError("needs a recording (drop --no-rrd)", source="--camera-images")
-    parts = build(scenario)
-    recorder: Any = NullRecorder()
-    if rrd is not None:
-        from quadtrack.loop.recording import RerunRecorder
-
-        # a rendered camera's pictures (and the marker found in them) are recorded as they are: no second render
-        images = getattr(parts.plant.camera, "last_picture", None)
-        if images is None and args.camera_images:
-            from quadtrack.loop.render import DownCamera
-
-            images = DownCamera(parts.plant.world)
-        recorder = RerunRecorder(rrd, name, image_source=images)
+    flight = Flight(scenario, recording=None if rrd is None else Recording(rrd, name, args.camera_images))
     if not args.quiet:
         print(
             f"running {name}: {scenario.duration_s:g} s simulated (Ctrl-C or SIGTERM stops it and keeps the outputs)",
             flush=True,
         )
     with stoppable():
-        trace, outcome = parts.run(recorder)
-    metrics = scenario_metrics(
-        scenario, trace, outcome, scenario.label, scenario.seed, args.overrides, parts.algorithm
-    ).to_dict()
+        trace, outcome = flight.run()
+    metrics = flight.metrics(trace, outcome, overrides=args.overrides)
     if args.metrics is not None:
         try:
             with finishing():
@@ -333,6 +320,8 @@ def _n(count: int, noun: str) -> str:
 
 
 def summary(m: dict[str, Any], rrd: Path | None, metrics_path: Path | None) -> str:
+    from quadtrack.plugins import fixtures
+
     tr, es, so, ca = m["tracking"], m["estimation"], m["solver"], m["camera"]
     status = m["status"] + (f" ({m['reason']})" if m["reason"] else "")
     rtf = m["realtime_factor"]
@@ -393,17 +382,10 @@ def summary(m: dict[str, Any], rrd: Path | None, metrics_path: Path | None) -> s
                 f"{_cm(la['position_error_m'])} from the pad centre, sinking {la['vertical_speed_mps']:.2f} m/s, "
                 f"sideways {la['horizontal_speed_mps']:.2f} m/s, stayed {la['stayed_s']:.1f} s ({tries})"
             )
-    gr = m.get("grasp")
-    if gr:
-        tries = f"{gr['attempts']} attempt" + ("s" if gr["attempts"] != 1 else "")
-        if gr["success"]:
-            lines.append(
-                f"  grasp       held; closed at {gr['grasp_time_s']:.2f} s, {_cm(gr['position_error_m'])} off centre, "
-                f"{gr['relative_speed_mps']:.2f} m/s relative, lifted {gr['lifted_m']:.2f} m above the roof, held "
-                f"{gr['held_s']:.1f} s ({tries})"
-            )
-        else:
-            lines.append(f"  grasp       failed: {gr['reason']} ({tries})")
+    for fixture in fixtures():  # a fixture's outcome (its mission's run), in its own words
+        section = m.get(fixture.section)
+        if section:
+            lines.append(f"  {fixture.section:<12}{fixture.summary_line(section)}")
     if rrd is not None:
         lines.append(f"  recording   {rrd}  (quadtrack view {rrd})")
     if metrics_path is not None:
@@ -483,7 +465,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from quadtrack.loop.build import build
+    from quadtrack.loop.flight import Flight
     from quadtrack.loop.render import render_frame, save_png
     from quadtrack.scenario import load_scenario
 
@@ -496,12 +478,12 @@ def cmd_render(args: argparse.Namespace) -> int:
         # run one control step past the time asked for: the last step logged is the one at that time
         step = round(args.time / dt)
         scenario = scenario.model_copy(update={"duration_s": (step + 1) * dt})
-    parts = build(scenario)
-    trace, outcome = parts.run()
+    flight = Flight(scenario)
+    trace, outcome = flight.run()
     if trace.steps == 0:
         print(f"quadtrack: nothing to render: the run ended before its first step ({outcome.reason})", file=sys.stderr)
         return EXIT_STATUS
-    save_png(render_frame(parts.plant.scene, trace, trace.steps - 1), args.out)
+    save_png(render_frame(flight.parts.plant.scene, trace, trace.steps - 1), args.out)
     print(f"{args.out}: {scenario.label} at t = {trace.column('t')[trace.steps - 1]:.2f} s ({outcome.status})")
     return EXIT_OK
 

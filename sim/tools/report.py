@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from quadtrack.contracts import OutcomeTable
 from quadtrack.errors import ConfigError
+from quadtrack.plugins import fixtures
 
 if TYPE_CHECKING:  # numpy, pydantic and the runner's result types: not for --help
     from pydantic import BaseModel
@@ -158,13 +160,6 @@ LANDING_METRICS = (
     TableColumn("sideways speed (m/s)", "landing.horizontal_speed_mps"),
     TableColumn("touchdown (s)", "landing.touchdown_time_s"),
     TableColumn("stayed (s)", "landing.stayed_s"),
-)
-GRASP_METRICS = (
-    TableColumn("lifted (m)", "grasp.lifted_m"),
-    TableColumn("held (s)", "grasp.held_s"),
-    TableColumn("closing error (cm)", "grasp.position_error_m", 100.0),
-    TableColumn("closing speed (m/s)", "grasp.relative_speed_mps"),
-    TableColumn("grasp (s)", "grasp.grasp_time_s"),
 )
 
 
@@ -310,49 +305,44 @@ def summary_markdown(
         PREDICTION_NOTE,
     ]
     lines += landing_table(order, collected)
-    lines += grasp_table(order, collected)
+    for cls in fixtures():  # each fixture's outcome (its mission's scenarios)
+        lines += outcome_table(cls.table, order, collected)
     lines += not_ok(m for c in collected.values() for m in c.metrics)
     return "\n".join(lines) + "\n"
 
 
-def grasp_table(order: list[str], collected: dict[str, Collected]) -> list[str]:
-    """The grasp scenarios' table (none without one): success rate, attempts, how high and how long the payload
-    was held, the closing figures (mean ± std over trials), and what failed."""
+def outcome_table(spec: OutcomeTable, order: list[str], collected: dict[str, Collected]) -> list[str]:
+    """A fixture's outcome table (``quadtrack.contracts.OutcomeTable``; none without a scenario that has its section):
+    success rate, attempts, its columns (mean ± std over trials; the least of every trial too for ``spec.least``),
+    and what failed."""
+    section = spec.section
+    columns = [TableColumn(title, key, scale) for title, key, scale in spec.columns]
     rows = []
     for label in order:
         c = collected.get(label)
-        ms = [m for m in (c.metrics if c is not None else []) if m.get("grasp")]
+        ms = [m for m in (c.metrics if c is not None else []) if m.get(section)]
         if not ms:
             continue
-        held = sum(bool(m["grasp"]["success"]) for m in ms)
-        row = [label, f"{held}/{len(ms)}", stat_text(float(m["grasp"]["attempts"]) for m in ms)]
-        row.append(str(max(int(m["grasp"]["attempts"]) for m in ms)))
-        for column in GRASP_METRICS:
+        done = sum(bool(m[section]["success"]) for m in ms)
+        row = [label, f"{done}/{len(ms)}", stat_text(float(m[section]["attempts"]) for m in ms)]
+        if spec.most_attempts:
+            row.append(str(max(int(m[section]["attempts"]) for m in ms)))
+        for column in columns:
             row.append(stat_text(column.values(ms)))
-            if column.key in ("grasp.lifted_m", "grasp.held_s"):  # the target is every trial's: the least too
+            if column.key in spec.least:  # the target is every trial's: the least too
                 known = [v for v in column.values(ms) if v is not None]
                 row.append(f"{min(known):.2f}" if len(known) == len(ms) else "n/a")
-        reasons = [m["grasp"]["reason"] for m in ms if m["grasp"]["reason"]]
+        reasons = [m[section]["reason"] for m in ms if m[section]["reason"]]
         row.append(", ".join(f"{r} x{reasons.count(r)}" for r in sorted(set(reasons))) or "-")
         rows.append(row)
     if not rows:
         return []
     titles = []
-    for column in GRASP_METRICS:
-        titles += (
-            [column.title, f"least {column.title}"]
-            if column.key in ("grasp.lifted_m", "grasp.held_s")
-            else [column.title]
-        )
-    head = ["scenario", "held", "attempts", "most attempts", *titles, "failures"]
-    return [
-        "",
-        "Grasp (from the truth: MuJoCo's payload body; held: the gripper on and touching it, off the car's pad; "
-        "lifted: its lowest point above the pad; closing: the quad's centre to the payload's and their relative "
-        "speed when the gripper closed on it):",
-        "",
-        *table(head, rows),
-    ]
+    for column in columns:
+        titles += [column.title, f"least {column.title}"] if column.key in spec.least else [column.title]
+    most = ["most attempts"] if spec.most_attempts else []
+    head = ["scenario", spec.success, "attempts", *most, *titles, "failures"]
+    return ["", spec.heading, "", *table(head, rows)]
 
 
 def landing_table(order: list[str], collected: dict[str, Collected]) -> list[str]:

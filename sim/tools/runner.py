@@ -103,9 +103,7 @@ def failed(job: Job, reason: str, seconds: float, lost: bool = False) -> JobResu
 def run_job(job: Job, traces: bool = True, progress: Callable[[], None] | None = None) -> JobResult:
     """One run, its metrics and (``traces``) what the figures need. Never raises: failures become results.
     ``progress`` is called as the run goes (at least every second of wall time while it steps)."""
-    from quadtrack.loop import build as factory
-    from quadtrack.loop.closed_loop import NullRecorder, Recorder
-    from quadtrack.loop.metrics import scenario_metrics
+    from quadtrack.loop.flight import Flight, Recording
     from quadtrack.scenario import load_scenario
 
     t0 = time.perf_counter()
@@ -113,51 +111,16 @@ def run_job(job: Job, traces: bool = True, progress: Callable[[], None] | None =
         scenario = load_scenario(job.path, list(job.overrides), job.seed, text=job.text)
         if progress is not None:
             progress()
-        parts = factory.build(scenario)
-        recorder: Recorder = NullRecorder()
-        if job.rrd is not None:
-            from quadtrack.loop.recording import RerunRecorder
-
-            recorder = RerunRecorder(Path(job.rrd), f"{job.label}-seed{job.seed}")
-        if progress is not None:
-            recorder = Progress(recorder, progress)
-        trace, outcome = parts.run(recorder)
-        metrics = scenario_metrics(
-            scenario, trace, outcome, job.label, job.seed, job.overrides, parts.algorithm
-        ).to_dict()
+        recording = None if job.rrd is None else Recording(Path(job.rrd), f"{job.label}-seed{job.seed}")
+        flight = Flight(scenario, recording=recording, progress=progress)
+        trace, outcome = flight.run()
+        metrics = flight.metrics(trace, outcome, label=job.label, seed=job.seed, overrides=job.overrides)
     except Exception as exc:  # a bug in a run must not stop the suite: record it and go on
         return failed(job, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
     seconds = time.perf_counter() - t0
     # a run that ended at its first step (a plugin that failed to import or build) has no curve to draw
     drawn = traces and trace.steps > 0
     return JobResult(job, metrics, seconds, run_traces(job, trace, 1.0 / scenario.rates_hz.camera) if drawn else None)
-
-
-class Progress:
-    """A recorder that calls ``beat`` whenever the loop hands it rows (quadtrack.loop.closed_loop: at least every second
-    of wall time while the run steps), then passes everything on to ``inner``."""
-
-    def __init__(self, inner: Any, beat: Callable[[], None]) -> None:
-        self.inner, self.beat = inner, beat
-
-    @property
-    def wants_images(self) -> bool:
-        return bool(self.inner.wants_images)
-
-    def begin(self, trace: Any, scene: Any, duration_s: float) -> None:
-        self.beat()
-        self.inner.begin(trace, scene, duration_s)
-
-    def image(self, t: float) -> None:
-        self.inner.image(t)
-
-    def write(self, trace: Any, start: int, stop: int) -> None:
-        self.beat()
-        self.inner.write(trace, start, stop)
-
-    def end(self, trace: Any, outcome: Any) -> None:
-        self.beat()
-        self.inner.end(trace, outcome)
 
 
 def run_traces(job: Job, trace: Any, camera_dt: float) -> RunTraces:
@@ -207,7 +170,7 @@ def worker_init() -> None:
 
 def ray_task(job: Job, traces: bool, run_timeout_s: float | None = None) -> JobResult:
     """A Ray task: one run (the worker's one-time imports before the clock starts), watched (``watched_run``)."""
-    import quadtrack.loop.build  # noqa: F401  (MuJoCo and the rest, once per worker)
+    import quadtrack.loop.flight  # noqa: F401  (MuJoCo and the rest, once per worker)
 
     single_threaded_math()
     return watched_run(job, traces, DEFAULT_RUN_TIMEOUT_S if run_timeout_s is None else run_timeout_s)
@@ -342,7 +305,7 @@ def serve(conn: Any, beat: Any, traces: bool) -> None:
     first (MuJoCo and the rest, once): they are not a run's time, nor a stall."""
     die_with_parent()
     worker_init()
-    import quadtrack.loop.build  # noqa: F401
+    import quadtrack.loop.flight  # noqa: F401
 
     def progress() -> None:
         beat.value = time.monotonic()

@@ -12,7 +12,6 @@ Nothing here knows the autopilot's parts: the plant imports neither ``quadtrack.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from collections.abc import Mapping
@@ -24,6 +23,7 @@ from quadtrack.components.shim import Camera, CameraStats
 from quadtrack.contracts import (
     CameraFrame,
     CarModel,
+    Command,
     FloatArray,
     Observation,
     QuadTruth,
@@ -36,7 +36,6 @@ from quadtrack.world.scene import SceneDescription, World, camera_fov_deg, car_m
 from quadtrack.world.timing import Rates
 
 GEAR_SWITCH_N = 0.3  # a foot's contact switch closes above this normal force (a quarter of the weight is ~3 N)
-GRIPPER_SWITCH_N = 0.3  # the gripper's contact switch closes above this normal force on its pad
 # While something can touch the car, its body eases onto the truth's position with this time constant instead of
 # jumping onto it each control period: the truth's process noise (1 mm a period at the default q) is a random walk,
 # whose chord velocity jumps by ~5 cm/s every period; the stiff rubber contact passes that jolt to a quad standing
@@ -100,17 +99,12 @@ class Truth:
     feet_on_pad: int = 0  # how many of the quad's feet stand on the car's landing pad
     gear_above_pad_m: float = math.inf  # the lowest foot's height above the pad's surface
     other_contact: bool = False  # any other part of the quad touching anything (the floor, the car's edge)
-    payload_position: FloatArray | None = None  # the payload's centre (3,) (None: no payload)
-    payload_velocity: FloatArray | None = None  # its velocity (3,)
-    payload_above_pad_m: float = math.nan  # its lowest point's height above the car pad's surface
-    gripped: bool = False  # the gripper's pad touches the payload
-    payload_on_pad: bool = False  # the payload touches the car's pad
-    gripper_on: bool = False  # the gripper's actuator is on
     car_in_view: bool = False  # the car's fiducial lies whole inside the down camera's picture (not: unoccluded)
 
 
 class Plant:
-    """MuJoCo's world, the car, the air and the sensors of one run: the camera and the quad's state sensor."""
+    """MuJoCo's world (with the fixtures fitted to it, ``World.fixtures``), the car, the air and the sensors of one
+    run: the camera and the quad's state sensor."""
 
     def __init__(
         self,
@@ -121,7 +115,9 @@ class Plant:
         rates: Rates,
         air: Air | None = None,
         sensors: Mapping[str, Sensor[object]] | None = None,
+        scene: SceneDescription | None = None,
     ) -> None:
+        """``scene``: the world model's description (``quadtrack.world.scene.describe``), if it is known already."""
         self.world = world
         self.car = car
         self.camera = camera
@@ -130,7 +126,7 @@ class Plant:
         self.air = air
         self.sensors: dict[str, Sensor[object]] = dict(sensors or {})  # the scenario's other sensors, by name
         self._sensors: tuple[Sensor[object], ...] = (state_sensor, camera, *self.sensors.values())
-        self.scene: SceneDescription = describe(world.model)
+        self.scene: SceneDescription = describe(world.model) if scene is None else scene
         self.last_frame_outlier = False  # the truth about the frame delivered last step (a gross error injected)
         self.camera_sampled = False  # the camera took a picture at the last observe (delivered or not)
         self._k = 0  # control steps done
@@ -143,11 +139,12 @@ class Plant:
         fov = camera_fov_deg(world.model, width, height, camera.config.fov_deg)
         cone = camera.config.fov_half_angle_deg if camera.config.kind == "shim" else None
         self._picture = Picture(fov, *car_marker(world.model), cone)
+        self.fixtures = world.fixtures
+        # something rests on the car's roof: contacts always on, the car's body accelerated smoothly (_smooth_car)
+        self._riding = any(f.rides_car for f in self.fixtures)
         self._place_car()
-        if world.has_payload:  # on the pad's centre, the car's body moving with the truth from the start
-            yaw_rate = car.yaw_rate
-            world.set_car_velocity(car.velocity, yaw_rate)
-            world.place_payload(car.velocity, yaw_rate)
+        for fixture in self.fixtures:  # set at the run's start, the car at its truth
+            fixture.start(car)
 
     def components(self) -> dict[str, object]:
         """The world's components by the name their trace columns and metrics go under: ``car``, ``sensors.NAME``."""
@@ -214,7 +211,7 @@ class Plant:
         feet, other = world.contacts()
         thrusts, above = world.rotor_thrusts(), world.gear_above_pad()
         in_view = self._picture.sees(car.position, car.yaw, *world.camera_frame())
-        truth = Truth(
+        return Truth(
             self._quad_now(),
             car.position,
             car.velocity,
@@ -227,19 +224,6 @@ class Plant:
             other,
             car_in_view=in_view,
         )
-        if not world.has_payload:
-            return truth
-        position, velocity = world.payload_state()
-        gripped, on_pad = world.payload_contacts()
-        return dataclasses.replace(
-            truth,
-            payload_position=position,
-            payload_velocity=velocity,
-            payload_above_pad_m=world.payload_above_pad(),
-            gripped=gripped,
-            payload_on_pad=on_pad,
-            gripper_on=world.gripper_on(),
-        )
 
     def unstable(self) -> bool:
         """True once MuJoCo has met a non-finite state and reset itself."""
@@ -247,7 +231,8 @@ class Plant:
 
     def observe(self) -> Observation:
         """What the quad's sensors deliver now: the sensors due now sample the truth, then the camera frame that
-        arrives now (if any), the newest state measurement, and the gear's contact switches."""
+        arrives now (if any), the newest state measurement, the gear's contact switches and the fixtures' (any one
+        closed), and the other sensors' messages."""
         t = self.time
         due = [s for s in self._sensors if s.next_sample_s <= t + _EPS]
         self.camera_sampled = self.camera in due
@@ -263,7 +248,9 @@ class Plant:
         self.last_frame_outlier = m is not None and m.outlier
         frame = None if m is None else CameraFrame(m.t_capture, m.z, self.camera.config.frame, m.covariance)
         touching = bool(np.any(self.world.gear_touch() > GEAR_SWITCH_N))
-        holding = self.world.has_gripper and self.world.gripper_touch() > GRIPPER_SWITCH_N
+        holding = False
+        for fixture in self.fixtures:
+            holding = fixture.switch() or holding
         messages = {}
         for name, sensor in self.sensors.items():
             message = sensor.read(t)
@@ -271,11 +258,20 @@ class Plant:
                 messages[name] = message
         return Observation(t, self._state, frame, touching, holding, messages)
 
-    def actuate(self, thrusts_n: FloatArray, gripper: bool = False) -> FloatArray:
-        """Command the rotors (N) and the gripper (on or off; a quad without one has nothing to switch); returns
-        the thrusts applied (clipped to each rotor's range)."""
-        self.world.set_gripper(gripper)
+    def actuate(self, thrusts_n: FloatArray, command: Command | None = None) -> FloatArray:
+        """Command the rotors (N) and hand the fixtures the ``command`` (what of it is theirs);
+        returns the thrusts applied (clipped to each rotor's range)."""
+        if command is not None:
+            for fixture in self.fixtures:
+                fixture.actuate(command)
         return self.world.set_rotor_thrusts(thrusts_n)
+
+    def fixture_rows(self) -> dict[str, object]:
+        """This step's values of the fixtures' columns, by name (``Fixture.row``), after the command was applied."""
+        rows: dict[str, object] = {}
+        for fixture in self.fixtures:
+            rows.update(fixture.row())
+        return rows
 
     def advance(self) -> None:
         """One control period of physics: the air pushes (held over the period), the car moves along its truth,
@@ -298,9 +294,9 @@ class Plant:
             quad = self._quad_now()
             self.air.advance(t0, rates.control_dt, quad.position_m, quad.velocity_mps)
             world.apply_force(self.air.drag_force(quad.velocity_mps, quad.quat_wxyz))
-        # no collision detection while the quad is too high to touch the car or the floor within the period (a
-        # payload rests on the pad or hangs from the gripper: always)
-        near = world.has_payload or float(self._quad_now().position_m[2]) < self._contact_height_m
+        # no collision detection while the quad is too high to touch the car or the floor within the period
+        # (something rests on the car's roof: always)
+        near = self._riding or float(self._quad_now().position_m[2]) < self._contact_height_m
         world.set_contacts(near)
         # the truth over the period first; MuJoCo then moves the car's body along the chord from its pose now
         # to the truth's at the period's end (and anything standing on its roof with it)
@@ -310,7 +306,7 @@ class Plant:
         end = np.array(car.pose())
         rate = (end - start) / rates.control_dt
         eased: FloatArray | None = None
-        if world.has_payload:  # smooth: MuJoCo accelerates the body over the period (see _smooth_car)
+        if self._riding:  # smooth: MuJoCo accelerates the body over the period (see _smooth_car)
             self._smooth_car(end, rate)
         else:
             if velocity_before is not None:  # eased: the truth's mean velocity, the offset taken out over CAR_EASE_S
@@ -337,18 +333,18 @@ class Plant:
         world.step(n - done)
         self._k += 1
         self._quad = None
-        if world.has_payload:
+        if self._riding:
             eased = world.car_pose()[0][0:2]  # where MuJoCo's acceleration took it (within mm of the truth)
         self._place_car(eased)
 
     def _smooth_car(self, end: FloatArray, rate: FloatArray) -> None:
-        """With a payload on the roof, the car's body is accelerated by MuJoCo over the period (a generalized
+        """With something on the roof, the car's body is accelerated by MuJoCo over the period (a generalized
         force on its joints, ``World.set_car_acceleration``) from its velocity now to the truth's at the period's
         end plus the correction of its offset from the truth (``CAR_EASE_S``), instead of being given a velocity
         at once. A velocity step at each period (a car accelerating at 2 m/s^2 changes speed by 4 cm/s a period)
-        is an impulse through the pad's friction at the payload's base: a cube of friction 0.8, which holds it,
-        crept 5 mm along the pad in 2 s at 2 m/s^2 and 53 mm braking at 6 m/s^2; accelerated, under 0.5 mm. Its
-        heading still ends each period on the truth's."""
+        is an impulse through the pad's friction at the base of what stands on it: a cube of friction 0.8, which
+        holds it, crept 5 mm along the pad in 2 s at 2 m/s^2 and 53 mm braking at 6 m/s^2; accelerated, under 0.5
+        mm. Its heading still ends each period on the truth's."""
         world, dt = self.world, self.rates.control_dt
         car = self.car
         velocity = world.car_velocity()

@@ -7,6 +7,7 @@ thrust limits, the car's roof height) that the recorder and the autopilot's conf
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -14,12 +15,12 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from quadtrack.contracts import Airframe, QuadTruth, SensedTruth
+from quadtrack import plugins
+from quadtrack.contracts import Airframe, Fixture, QuadTruth, SensedTruth
 from quadtrack.geometry import FloatArray, quat_to_matrix, quat_to_rpy, wrap_angle
 from quadtrack.paths import SCENE_XML
 
 if TYPE_CHECKING:
-    from quadtrack.components.unicycle import PayloadConfig
     from quadtrack.world.aero import Occluder
 
 # MuJoCo's free joint: qpos = [position (3), quaternion wxyz (4)], qvel = [linear velocity in the world
@@ -39,12 +40,6 @@ CAMERA = "quad_down"
 CAR_MARKER = "car_marker"  # the visual geom on the car's roof that carries its fiducial (quadtrack.components.rendered)
 MARKER_BLACK_FRACTION = 0.8  # the fiducial's black square spans 8 of the geom's 10 cells (a white cell around)
 ROTOR_ACTUATORS = ("thrust_front_left", "thrust_front_right", "thrust_rear_right", "thrust_rear_left")
-GRIPPER_BODY = "quad_gripper"  # the gripper's pad (a massless body welded under the quad), its geom and switch site
-GRIPPER_ACTUATOR = "gripper"  # its adhesion actuator: ctrl 0 off, 1 on
-GRIPPER_TOUCH = "quad_gripper_touch"  # its contact switch (a touch sensor)
-PAYLOAD = "payload"  # the body, free joint (payload_root) and geom a car.payload adds at load time
-PAYLOAD_JOINT = "payload_root"
-PAYLOAD_CONTACT_BITS = 3  # contype and conaffinity: it touches the car's pad and the quad (bit 1) and the gripper (2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,19 +179,22 @@ class AirframeChanges:
     inertia_error: float = 0.0
 
 
+def inert_fixtures() -> tuple[Fixture, ...]:
+    """One inert fixture of each registered class (``quadtrack.plugins.fixtures``): the world as if it had none."""
+    return tuple(cls(None) for cls in plugins.fixtures())
+
+
 def load_model(
     physics_hz: int,
     scene: Path = SCENE_XML,
     changes: AirframeChanges | None = None,
-    payload: PayloadConfig | None = None,
     occluders: tuple[Occluder, ...] = (),
+    fixtures: Sequence[Fixture] | None = None,
 ) -> mujoco.MjModel:
-    """Compile the scene with ``timestep = 1 / physics_hz``, with the airframe ``changes`` applied and, with a
-    ``payload``, that object on the car's roof pad (``add_payload``). Without one the gripper's pad body, its
-    actuator and its switch are taken out (``remove_gripper``): nothing could be grasped, and the run's model is
-    the quadrotor's as it was before it had a gripper, to the last bit of every result. The ``occluders`` (the
-    scenario's ``world.occluders``) are drawn boxes of the world (``add_occluders``); without any the model is the
-    scene's as written.
+    """Compile the scene with ``timestep = 1 / physics_hz``, with the airframe ``changes`` applied and each of the
+    ``fixtures`` assembled into it (``Fixture.assemble``; ``None``: inert ones, ``inert_fixtures``, which take
+    their parts out of the scene). The ``occluders`` (the scenario's ``world.occluders``) are drawn boxes of the
+    world (``add_occluders``); without any the model is the scene's as written.
 
     A rotor lag becomes MuJoCo's own actuator dynamics: ``dyntype="filterexact"`` (exact integration of
     act' = (ctrl - act) / tau, stable for any step) with ``actearly`` so the thrust of a step is the one its
@@ -215,10 +213,8 @@ def load_model(
         body = spec.body(QUAD_BODY)
         body.mass = body.mass * (1.0 + changes.mass_error)
         body.inertia = np.asarray(body.inertia) * (1.0 + changes.inertia_error)
-    if payload is not None:
-        add_payload(spec, payload)
-    else:
-        remove_gripper(spec)
+    for fixture in inert_fixtures() if fixtures is None else fixtures:
+        fixture.assemble(spec)
     add_occluders(spec, occluders)
     return spec.compile()
 
@@ -245,53 +241,6 @@ def add_occluders(spec: mujoco.MjSpec, occluders: tuple[Occluder, ...]) -> None:
             group=VISUAL_GROUP,
             material=material.name,
         )
-
-
-def remove_gripper(spec: mujoco.MjSpec) -> None:
-    """Take the gripper out of a scene (its pad's body, adhesion actuator and contact switch; its drawn cup stays).
-    It is massless and off, but a body welded to the quad changes the order of MuJoCo's composite-inertia sums:
-    a flight's state would differ in its 13th digit (1e-13 m over 40 s), and a run's metrics with it."""
-    names = [a.name for a in spec.actuators]
-    if GRIPPER_ACTUATOR not in names:
-        return
-    index = names.index(GRIPPER_ACTUATOR)
-    for key in spec.keys:
-        ctrl = list(key.ctrl)
-        if len(ctrl) == len(names):
-            key.ctrl = ctrl[:index] + ctrl[index + 1 :]
-    spec.delete(spec.actuator(GRIPPER_ACTUATOR))
-    spec.delete(spec.sensor(GRIPPER_TOUCH))
-    spec.delete(spec.body(GRIPPER_BODY))
-
-
-def add_payload(spec: mujoco.MjSpec, payload: PayloadConfig) -> None:
-    """A cube of ``payload.size_m`` and ``payload.mass_kg`` on a free joint, resting on the car pad's centre
-    (``World.place_payload`` puts it there at the start of a run). Its geom has contact priority over the pad's and
-    the gripper's, so its own ``friction`` is the coefficient of both contacts; the pad's stiff contact (``solref``
-    0.004 s) is its too, so that friction holds it under a steady sideways load."""
-    roof = next(s for s in spec.sites if s.name == CAR_ROOF_SITE)
-    half = 0.5 * payload.size_m
-    body = spec.worldbody.add_body(name=PAYLOAD, pos=[0.0, 0.0, float(roof.pos[2]) + half])
-    body.mass = payload.mass_kg
-    body.inertia = [payload.mass_kg * payload.size_m**2 / 6.0] * 3  # a solid cube: m a^2 / 6 about each axis
-    body.ipos = [0.0, 0.0, 0.0]  # its centre of mass at its centre (MjSpec's add_body leaves ipos at pos)
-    body.iquat = [1.0, 0.0, 0.0, 0.0]
-    body.explicitinertial = True
-    body.add_freejoint(name=PAYLOAD_JOINT)
-    body.add_geom(
-        name=PAYLOAD,
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[half, half, half],
-        density=0.0,
-        contype=PAYLOAD_CONTACT_BITS,
-        conaffinity=PAYLOAD_CONTACT_BITS,
-        condim=3,
-        priority=1,
-        friction=[payload.friction, 0.01, 0.001],
-        solref=[0.004, 1.0],
-        rgba=[0.85, 0.3, 0.6, 1.0],
-        group=2,
-    )
 
 
 def read_airframe(model: mujoco.MjModel) -> Airframe:
@@ -360,9 +309,11 @@ class _Indexed:
 
 
 class World:
-    """One MuJoCo model and data: the quadrotor (free body, four rotor motors) and the car (joints x, y, yaw)."""
+    """One MuJoCo model and data: the quadrotor (free body, four rotor motors), the car (joints x, y, yaw) and the
+    fixtures fitted to it (``Fixture.attach``; ``None``: inert ones of each registered class, which find what the
+    model holds of theirs)."""
 
-    def __init__(self, model: mujoco.MjModel) -> None:
+    def __init__(self, model: mujoco.MjModel, fixtures: Sequence[Fixture] | None = None) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         qpos_adr, dof_adr = model.joint(QUAD_JOINT).qposadr[0], model.joint(QUAD_JOINT).dofadr[0]
@@ -400,21 +351,9 @@ class World:
         self._geom_body = model.geom_bodyid.copy()
         self._touch_adr = np.array([model.sensor(n).adr[0] for n in GEAR_TOUCH])
         self._instability = [self.data.warning[int(w)] for w in _INSTABILITY_WARNINGS]
-        # the gripper and the payload: in a model loaded with a payload only (load_model)
-        names = {model.actuator(i).name for i in range(model.nu)}
-        self.has_gripper = GRIPPER_ACTUATOR in names
-        self.has_payload = self.has_gripper and any(model.body(i).name == PAYLOAD for i in range(model.nbody))
-        if self.has_gripper:
-            self._gripper_ctrl = int(model.actuator(GRIPPER_ACTUATOR).id)
-            self._gripper_touch_adr = int(model.sensor(GRIPPER_TOUCH).adr[0])
-            self._gripper_geom = int(model.geom(GRIPPER_BODY).id)
-        if self.has_payload:
-            q, v = model.joint(PAYLOAD_JOINT).qposadr[0], model.joint(PAYLOAD_JOINT).dofadr[0]
-            self._payload_qpos = self.data.qpos[q : q + 7]
-            self._payload_qvel = self.data.qvel[v : v + 6]
-            self._payload_geom = int(model.geom(PAYLOAD).id)
-            self._payload_half = float(model.geom(PAYLOAD).size[2])
-            self._roof_local_m = float(model.site(CAR_ROOF_SITE).pos[2])
+        self.fixtures: tuple[Fixture, ...] = inert_fixtures() if fixtures is None else tuple(fixtures)
+        for fixture in self.fixtures:
+            fixture.attach(self)
         self.reset_to_keyframe("hover")
         full = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, self.data, full)  # the car's joints' block: constant (see set_car_acceleration)
@@ -463,61 +402,6 @@ class World:
         self._car_qvel[0] = velocity_mps[0]
         self._car_qvel[1] = velocity_mps[1]
         self._car_qvel[2] = yaw_rate_rps
-
-    def set_gripper(self, on: bool) -> None:
-        """Switch the gripper on (its adhesion pulls what its pad touches) or off; without a gripper, nothing."""
-        if self.has_gripper:
-            self.data.ctrl[self._gripper_ctrl] = 1.0 if on else 0.0
-
-    def gripper_on(self) -> bool:
-        return self.has_gripper and bool(self.data.ctrl[self._gripper_ctrl] > 0.5)
-
-    def gripper_touch(self) -> float:
-        """The gripper's contact switch: the normal force its touch sensor reads (N; 0 without a gripper)."""
-        return float(self.data.sensordata[self._gripper_touch_adr]) if self.has_gripper else 0.0
-
-    def place_payload(self, velocity_mps: FloatArray, yaw_rate_rps: float) -> None:
-        """Put the payload at rest on the pad's centre, turned with the car and moving with it (its world velocity
-        (3,) and yaw rate): the start of a run."""
-        if not self.has_payload:
-            return
-        x, y, yaw = (float(c) for c in self._car_qpos)
-        self._payload_qpos[0:3] = (x, y, self._roof_local_m + self._payload_half)
-        self._payload_qpos[3:7] = (math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw))
-        self._payload_qvel[0:3] = (float(velocity_mps[0]), float(velocity_mps[1]), 0.0)
-        self._payload_qvel[3:6] = (0.0, 0.0, yaw_rate_rps)  # body frame: z is the world's for an upright cube
-        mujoco.mj_forward(self.model, self.data)
-
-    def payload_state(self) -> tuple[FloatArray, FloatArray]:
-        """The truth: the payload's centre (3,) and velocity (3,) in the world frame (NaN without a payload)."""
-        if not self.has_payload:
-            return np.full(3, np.nan), np.full(3, np.nan)
-        return self._payload_qpos[0:3].copy(), self._payload_qvel[0:3].copy()
-
-    def payload_above_pad(self) -> float:
-        """The truth: how high the payload's lowest point is above the pad's surface (m; NaN without one)."""
-        if not self.has_payload:
-            return math.nan
-        corners = self.data.geom_xmat[self._payload_geom].reshape(3, 3)
-        reach = self._payload_half * float(np.abs(corners[2]).sum())  # the cube's lowest corner below its centre
-        pad_top = float(self.data.geom_xpos[self._pad, 2]) + self._pad_half_height
-        return float(self.data.geom_xpos[self._payload_geom, 2]) - reach - pad_top
-
-    def payload_contacts(self) -> tuple[bool, bool]:
-        """The truth about the payload: whether the gripper's pad touches it, and whether it touches the pad."""
-        if not self.has_payload:
-            return False, False
-        data, payload = self.data, self._payload_geom
-        gripped = on_pad = False
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if payload not in (g1, g2):
-                continue
-            other = g2 if g1 == payload else g1
-            gripped |= other == self._gripper_geom
-            on_pad |= other == self._pad
-        return gripped, on_pad
 
     def car_velocity(self) -> FloatArray:
         """The car body's joint velocities now: x, y (m/s, world) and yaw rate (rad/s)."""

@@ -6,17 +6,18 @@ from __future__ import annotations
 
 import math
 
-CAR_ROOF_M = 0.25  # the roof (site car_roof) above the car's origin on the ground
+# the car's roof and the quad's gear, stated once (quadtrack.contracts)
+from quadtrack.contracts import CAR_ROOF_M as CAR_ROOF_M
+from quadtrack.contracts import GEAR_HEIGHT_M as GEAR_HEIGHT_M
+
 CAR_HALF_LENGTH_M = 0.31  # the chassis and nose, from the origin forward and back
 CAR_HALF_WIDTH_M = 0.205  # to the wheels' outer faces
 QUAD_MASS_KG = 1.2  # the MJCF's nominal total mass
 QUAD_RADIUS_M = 0.255  # the rotor guards' outer reach from the centre, horizontally
-GEAR_HEIGHT_M = 0.112  # the centre of mass above the feet's bottom
 ROTOR_THRUST_MAX_N = 6.0  # each of the four rotors' ctrlrange top
 ROTORS = 4
 GRAVITY_MPS2 = 9.81
 CAMERA_BELOW_CENTRE_M = 0.05  # the down camera quad_down under the centre of mass
-GRIPPER_BELOW_M = 0.09  # the gripper's face (geom quad_gripper's bottom) under the centre of mass
 
 
 def over_the_car(offset_xy_m: float) -> bool:
