@@ -125,11 +125,11 @@ class ViewGeometry:
     The family holds a car in the picture; it does not bring one back: with the fiducial more than ``release_m``
     outside the picture at the current state, as the rows read it (for a level quad that is about 5 cm before the
     fiducial leaves the real picture: the rows are conservative), the solve drops it (the reference's
-    ``look_at``). Released later, at the real picture's edge, the paper's start delivered 157 frames of 200
-    instead of 191 and its solves took up to 2650 iterations. Bringing a car back is no job for it: the
+    ``look_at``). Released later, at the real picture's edge, the paper's start delivered fewer frames and its solves
+    took many times the iterations. Bringing a car back is no job for it: the
     fastest way to swing the camera to a car ahead is to tilt back, away from it, and over a horizon of 0.3 s
-    the MPC would rather do that than chase (measured: the paper's start, the car out of the picture, flipped the
-    quad)."""
+    the MPC would rather do that than chase (on the paper's start, with the car out of the picture, it flipped
+    the quad)."""
 
     faces: tuple[tuple[float, float, float], ...]  # (n_x, n_y, half-angle in rad) per face, body frame
     margin_m: float

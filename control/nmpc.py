@@ -470,8 +470,8 @@ class NMPCController:
         h[sx0:, sx0:] = 2.0 * cfg.slack_quadratic * self.stride * np.eye(self.n_s)
         # variables scaled to a unit Hessian diagonal where the cost weighs them (the LMPC's Jacobi scaling: ADMM
         # converges far faster on the equilibrated problem); the states the cost does not weigh (roll, pitch,
-        # rates, the rotors' lag) by a fixed 0.65 (rad, rad/s, N; 0.3-1.5 measured: OSQP's p99 iterations on
-        # recorded paper and aggressive steps were 2-3 times lower at 0.65 than unscaled)
+        # rates, the rotors' lag) by a fixed 0.65 (rad, rad/s, N: OSQP's p99 iterations on recorded paper and
+        # aggressive steps were far lower with it than unscaled, over a broad range around it)
         diag = np.diag(h).copy()
         scale = np.ones(self.n_z)
         weighted = diag > 0.0

@@ -25,8 +25,8 @@ The backends (``SOLVERS``):
   entry becomes a simple bound of its variable (cheaper in DAQP). It warm starts from its last working set;
   a dual ``y`` given to ``warm_start`` sets the working set instead (the constraints whose dual is nonzero).
 - ``proxqp``: ProxQP's proximal augmented Lagrangian (proxsuite), dense with its primal-dual factorization by
-  default: its sparse backend is 4 times faster per median solve on the MPC's problem (130 variables, 430 rows)
-  but left 1-4 of the paper transient's 200 QPs unsolved (``benchmarks/mpc_solve.py``); warm started from x and
+  default: its sparse backend is faster per median solve on the MPC's problem but left some of the paper
+  transient's QPs unsolved (``benchmarks/mpc_solve.py``); warm started from x and
   z (the last solve's z when no y is given).
 
 Only ``osqp`` is a dependency; ``daqp`` and ``proxsuite`` are the ``solvers`` extra, imported when chosen
@@ -264,8 +264,8 @@ class OSQPSolver(QPSolver):
     """OSQP set up once, then driven through its solver object directly.
 
     ``osqp.OSQP`` wraps each call in Python (bounds clipped to OSQP's infinity, a cache kept for derivatives,
-    a namespace of every info field built after each solve): about 25 us per step, a quarter of the solve on
-    the MPC's problem. Here the caller keeps its bounds within +-``INFINITY`` and only what is read is taken
+    a namespace of every info field built after each solve): a large share of the solve's own time on the MPC's
+    problem. Here the caller keeps its bounds within +-``INFINITY`` and only what is read is taken
     back. ``osqp.OSQP._solver`` is the 1.x interface's own handle (pinned ``osqp<2``); without it the public
     methods are used.
     """
@@ -513,7 +513,7 @@ class ProxQPSolver(QPSolver):
         self._a_pattern = sp.csc_matrix(a, copy=True)
         if s.dense:
             # its primal-dual factorization: with 3 times as many rows as variables, the automatic choice (primal,
-            # H + C' C / mu) took 3.5 times as long per solve on the MPC's problem
+            # H + C' C / mu) is several times slower per solve on the MPC's problem
             dense = proxqp.dense
             self.qp = dense.QP(n, 0, m, False, dense.HessianType.Dense, dense.DenseBackend.PrimalDualLDLT)
         else:

@@ -137,7 +137,7 @@ class ModelEKF(ExtendedKalmanFilter):
         super().update(z, self._hjacobian, self._hx, R=r, residual=heading_residual)
         self.x[YAW] = wrap_angle(float(self.x[YAW]))
         self.x[SPEED] = max(0.0, float(self.x[SPEED]))  # the car never reverses: project onto v >= 0
-        # filterpy computes the log-likelihood lazily through scipy's multivariate_normal (~60 us); the IMM
+        # filterpy computes the log-likelihood lazily through scipy's multivariate_normal (slow); the IMM
         # asks for it on every update, so set it here from the S and S^-1 filterpy already computed.
         _, logdet = np.linalg.slogdet(self.S)
         self._log_likelihood = -0.5 * (float(self.y @ self.SI @ self.y) + logdet + len(self.y) * _LOG_2PI)

@@ -225,3 +225,22 @@ def test_one_pipeline_from_a_scenario_to_its_metrics(module: str) -> None:
     }
     assert not names & {"build", "scenario_metrics", "RerunRecorder", "DownCamera"}, names
     assert "quadtrack.loop.build" not in graph[module]
+
+
+TIMING = re.compile(
+    r"\b\d+(\.\d+)? ?(us|µs)\b|\b(took|costs?|takes) (about |up to )?\d+(\.\d+)? ?(s|ms|us|µs|%)\b"
+    r"|\d+(\.\d+)?x (faster|slower)|\d+(\.\d+)? times (as long|faster|slower)"
+)
+
+
+def test_no_docstring_or_comment_quotes_a_measured_speed() -> None:
+    """Measured speeds go stale: they belong in the speed tables of the documentation (``benchmarks/``), not in
+    the code's docstrings and comments."""
+    found = [
+        f"{path.relative_to(ROOT)}:{n}: {line.strip()}"
+        for path in _modules().values()
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if TIMING.search(line)
+    ]
+    assert found == []
+    assert TIMING.search("costs about 25 us a call") and TIMING.search("4 times faster per solve")
