@@ -25,7 +25,7 @@ from quadtrack.loop.metrics import (
     steady_start,
 )
 
-README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+METRICS_PAGE = (Path(__file__).resolve().parent.parent / "docs" / "reference" / "metrics.md").read_text()
 DT, P, K = 0.02, 5, 100
 
 
@@ -106,10 +106,11 @@ def test_failed_record_has_every_contract_key_and_nulls() -> None:
     assert failed["status"] == "error" and failed["tracking"]["pos_rmse_m"] is None
 
 
-def test_readme_metrics_table_is_the_contract() -> None:
-    """The README's table is made from the typed contract (regenerate it with
-    ``python -c 'from quadtrack.loop.metrics import contract_table; print(contract_table())'``)."""
-    assert contract_table() in README
+def test_the_metrics_page_is_the_contract() -> None:
+    """The site's metrics reference is made from the typed contract (regenerate it with
+    ``python docs/gen_reference.py``): every field of the contract's table is on it."""
+    fields = re.findall(r"^\| `([a-z_.0-9]+)` \|", contract_table(), re.MULTILINE)
+    assert fields and all(f"| `{field}` |" in METRICS_PAGE for field in fields)
     documented = set(re.findall(r"^\| `([a-z_.0-9]+)` \|", contract_table(), re.MULTILINE))
     landing = Landing(
         success=False,

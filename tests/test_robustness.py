@@ -527,16 +527,16 @@ def test_same_seed_same_metrics_in_process_across_workers_and_with_recording(tmp
 
 @pytest.mark.slow
 def test_a_run_that_crashes_is_recorded_and_the_suite_goes_on(tmp_path: Path, monkeypatch, capsys) -> None:
-    import quadtrack.loop.build as factory_module
+    import quadtrack.loop.flight as flight_module  # the one pipeline every run goes through
 
-    real_build = factory_module.build
+    real_build = flight_module.build
 
-    def build_or_crash(scenario, rng=None):
+    def build_or_crash(scenario, rng=None, **given):
         if scenario.seed == 1:
             raise RuntimeError("injected failure")
-        return real_build(scenario, rng)
+        return real_build(scenario, rng, **given)
 
-    monkeypatch.setattr(factory_module, "build", build_or_crash)
+    monkeypatch.setattr(flight_module, "build", build_or_crash)
     out = tmp_path / "bench"
     code = main(["bench", str(PAPER), "--trials", "3", "--jobs", "1", "--out", str(out), "--set", "duration_s=3.0"])
     assert code == 1
