@@ -254,7 +254,7 @@ class MPCConfig:
         Setting(
             "",
             "the QP solver: `osqp` (ADMM), `daqp` (dual active set) or `proxqp` (proximal augmented Lagrangian); "
-            'the latter two are the `solvers` extra (`pip install "quadtrack[solvers]"`, README: Which QP solver)',
+            'the latter two are the `solvers` extra (`pip install "quadtrack[solvers]"`, docs: speed, which QP solver)',
         ),
     ] = "osqp"
     osqp: OSQPSettings = field(default_factory=OSQPSettings)

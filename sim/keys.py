@@ -1,5 +1,5 @@
 """Every scenario key's unit and meaning, read off the sections' declarations (each field's ``Setting``,
-``quadtrack.settings``): the JSON schema's descriptions (``quadtrack schema``, for editors), the README's table of
+``quadtrack.settings``): the JSON schema's descriptions (``quadtrack schema``, for editors), the site's table of
 keys and the units in error messages all come from them, as do the defaults the table shows. A key that declares
 no ``Setting`` has no row: ``declarations`` raises, so the table cannot be made and a test fails.
 """
@@ -135,7 +135,7 @@ def describe_schema(schema: dict[str, Any], model: type[BaseModel]) -> dict[str,
 
 
 def _default(model: type[BaseModel], key: str) -> str:
-    """The default of a dotted key as the README shows it."""
+    """The default of a dotted key as the keys reference shows it."""
     from pydantic_core import PydanticUndefined
 
     node: Any = model
@@ -170,7 +170,7 @@ def _number(value: Any) -> str:
 
 
 def table(model: type[BaseModel]) -> str:
-    """The README's table of scenario keys: key, unit, default and meaning of each."""
+    """The site's table of scenario keys (docs/reference/scenario-keys.md): key, unit, default and meaning of each."""
     rows = ["| key | unit | default | meaning |", "| --- | --- | --- | --- |"]
     for key, setting in declarations(model).items():
         rows.append(f"| `{key}` | {setting.unit} | {_default(model, key)} | {setting.meaning} |")

@@ -1,7 +1,7 @@
 """Named presets a scenario can start from (``preset: realistic``); the file's own keys win over the preset's.
 
 ``realistic``: the world a 1.2 kg quadrotor flies in outdoors, each number from a simulator or a vehicle that uses
-it (the README's provenance table gives the file each comes from):
+it (the realistic-world page's provenance table gives the file each comes from):
 
 - rotor lag 0.03 s: MRS UAV simulator's F450 (1/80 s up, 1/40 s down in its Gazebo model), PX4 SITL's iris 12.5
   ms up / 25 ms down;

@@ -291,7 +291,7 @@ class Scenario(Section):
     ] = None
     preset: Annotated[
         Literal["realistic"] | None,
-        Setting("", "`realistic`: start from the realistic world (README); the file's own keys win"),
+        Setting("", "`realistic`: start from the realistic world (docs: a realistic world); the file's own keys win"),
     ] = None
     seed: Annotated[
         int,
@@ -693,7 +693,7 @@ def _describe(error: Any) -> str:
 
 
 def json_schema() -> dict[str, Any]:
-    """The scenario files' JSON Schema, every key with its meaning and unit (for editors: README)."""
+    """The scenario files' JSON Schema, every key with its meaning and unit (for editors: docs/scenarios.md)."""
     schema = Scenario.model_json_schema()
     schema["title"] = "quadtrack scenario"
     return describe_schema(schema, Scenario)

@@ -6,7 +6,7 @@ A part declares each of its settings once, on its config's field, as ``typing.An
 
 The pure packages (``quadtrack.control``, ``quadtrack.estimation``) do so on their dataclasses, which is why this
 module imports nothing (no pydantic, nothing else of quadtrack); the scenario's sections are derived from those
-declarations (``quadtrack.section.derived``), and the JSON schema, the README's table of keys and the units in
+declarations (``quadtrack.section.derived``), and the JSON schema, the site's table of keys and the units in
 error messages read them (``quadtrack.keys``). The pydantic sections of the simulated parts carry the same
 ``Setting`` next to their pydantic bounds (``Field(gt=...)``), without bounds of its own.
 """

@@ -1,5 +1,5 @@
-"""The README documents every scenario key, the metrics and its two set-up commands; the shipped JSON Schema is
-current."""
+"""The site's scenario reference documents every scenario key, the README its two set-up commands; the shipped
+JSON Schema is current."""
 
 import json
 from dataclasses import dataclass
@@ -15,6 +15,8 @@ from quadtrack.settings import Setting
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
+KEYS_PAGE = ROOT / "docs" / "reference" / "scenario-keys.md"
+SCENARIOS_PAGE = ROOT / "docs" / "scenarios.md"
 
 
 def test_every_scenario_key_has_a_unit_and_meaning() -> None:
@@ -74,11 +76,15 @@ def test_derived_sections_keep_the_dataclasses_settings() -> None:
         MPCSection(horizon=1)
 
 
-@pytest.mark.slow
-def test_readme_key_table_is_the_models() -> None:
-    """Regenerate with ``python -c 'from quadtrack.keys import table; from quadtrack.scenario import Scenario;
-    print(table(Scenario))'``."""
-    assert table(Scenario) in README
+def test_the_key_page_is_the_models() -> None:
+    """The page's table is ``table(Scenario)``, its cells' pipes escaped; regenerate with
+    ``python docs/gen_reference.py``."""
+    page = KEYS_PAGE.read_text()
+    head, rule, *rows = table(Scenario).splitlines()
+    cells = (row[2:-2].split(" | ", 3) for row in rows)  # key, unit, default, meaning: a meaning may hold a pipe
+    escaped = ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in cells]
+    assert "\n".join([head, rule, *escaped]) in page
+    assert page.count("\n| `") == len(leaf_keys(Scenario)) and "v \\|u1\\| at most" in page
 
 
 def test_shipped_schema_is_current_and_describes_every_key() -> None:
@@ -87,7 +93,7 @@ def test_shipped_schema_is_current_and_describes_every_key() -> None:
     assert shipped["properties"]["duration_s"]["unit"] == "s"
     speed = shipped["$defs"]["CarStart"]["properties"]["speed_mps"]
     assert speed["unit"] == "m/s" and "start speed" in speed["description"]
-    assert "yaml-language-server: $schema=../../docs/scenario.schema.json" in README
+    assert "yaml-language-server: $schema=../../docs/scenario.schema.json" in SCENARIOS_PAGE.read_text()
 
 
 def test_readme_has_the_two_setup_commands() -> None:

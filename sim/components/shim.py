@@ -69,7 +69,7 @@ class CameraConfig(Section):
         Setting(
             "m/m^2, m/m^2, rad/m^2",
             "`[across, depth, yaw]`: the sd grows by b r^2 with the range r to the car (added in variance to "
-            "`noise`), fitted to the rendered camera (README: Rendered camera); `[0, 0, 0]`: the paper's constant R",
+            "`noise`), fitted to the rendered camera (docs: the rendered camera); `[0, 0, 0]`: the paper's constant R",
         ),
     ] = RANGE_NOISE
     latency_s: Annotated[

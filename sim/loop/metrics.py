@@ -1,7 +1,7 @@
 """The metrics of a run: a contract (``quadtrack run --metrics`` and every line of a bench's ``results.jsonl``).
 
 The contract is the typed ``Metrics`` model below: ``compute`` fills it from a trace, ``Metrics.failed`` is the
-record of a run that crashed, and the README's table is ``contract_table()`` (a test keeps them equal). Fields
+record of a run that crashed, and the site's metrics reference is ``contract_table()`` (a test keeps them equal). Fields
 are only ever added, never renamed.
 
 Tracking error e(t) = p_quad(t) - (p_car(t) + offset), true positions, per control step. "Steady" is the part
@@ -302,7 +302,7 @@ def dotted_keys(metrics: dict[str, Any], prefix: str = "") -> set[str]:
 
 
 def contract_table() -> str:
-    """The README's table of the metrics contract, made from the models above."""
+    """The site's table of the metrics contract (docs/reference/metrics.md), made from the models above."""
     rows = ["| key | unit | meaning |", "| --- | --- | --- |"]
 
     def walk(model: type[BaseModel], prefix: str) -> None:
