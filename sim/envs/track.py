@@ -121,6 +121,25 @@ def layout(mode: ObservationMode, horizon: int) -> dict[str, slice]:
     return out
 
 
+def observation_box(fields: dict[str, slice]) -> spaces.Box:
+    """The observation vector's space: the flags (``FLAGS``) in [0, 1], every other field unbounded."""
+    size = max(s.stop for s in fields.values())
+    low, high = np.full(size, -np.inf), np.full(size, np.inf)
+    for name in FLAGS:
+        if name in fields:
+            low[fields[name]], high[fields[name]] = 0.0, 1.0
+    return spaces.Box(low, high, dtype=np.float64)
+
+
+def action_box(action: str, max_rates_rps: FloatArray) -> spaces.Box:
+    """The ``thrusts`` action's space (four normalized thrusts) or the ``ctbr`` one's (a normalized collective
+    thrust and body rates within +-``max_rates_rps``)."""
+    if action == "thrusts":
+        return spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    bound = np.concatenate([[1.0], max_rates_rps]).astype(np.float32)
+    return spaces.Box(-bound, bound, dtype=np.float32)
+
+
 def _same(a: Any, b: Any) -> bool:
     """Value equality of messages: dataclass fields, arrays and plain values compared in turn."""
     if is_dataclass(a) and not isinstance(a, type):
@@ -225,21 +244,14 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self._mode_names = tuple(parts.autopilot.mode_names)
         self._scenario_algorithm: dict[str, Any] = parts.algorithm
         self.fields = layout(observation, self._horizon_times.size)
-        size = max(s.stop for s in self.fields.values())
-        low, high = np.full(size, -np.inf), np.full(size, np.inf)
-        for name in FLAGS:
-            if name in self.fields:
-                low[self.fields[name]], high[self.fields[name]] = 0.0, 1.0
-        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self.observation_space = observation_box(self.fields)
+        size = self.observation_space.shape[0]
         self._hover_n = np.full(4, af.weight_n / 4)
         self.action_space: spaces.Space[Any]
-        if action == "thrusts":
-            self.action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
-        elif action == "ctbr":
-            bound = np.concatenate([[1.0], self._max_rates]).astype(np.float32)
-            self.action_space = spaces.Box(-bound, bound, dtype=np.float32)
-        else:
+        if action == "command":
             self.action_space = CommandSpace(self._hover_n)
+        else:
+            self.action_space = action_box(action, self._max_rates)
         self._next_seed = self.scenario.seed
         self._episode = -1
         self._loop: Stepper | None = None
@@ -248,7 +260,7 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self._tracker: _Policy | None = None
         self._flight: Flight | None = None
         self._obs: Observation | None = None
-        self._vector = np.zeros(size)
+        self._vector: np.ndarray = np.zeros(size)
         self._frame: tuple[float, FloatArray] | None = None  # the latest frame's capture time and z
         self._seed = self._next_seed
         self._error = 0.0  # the tracking error after the last step (m)
@@ -532,17 +544,8 @@ class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.scenario = self.worlds.scenarios.base
         self.airframe = self.worlds.airframe
         self.fields = layout("sensors", 0)
-        size = max(s.stop for s in self.fields.values())
-        low, high = np.full(size, -np.inf), np.full(size, np.inf)
-        for name in FLAGS:
-            if name in self.fields:
-                low[self.fields[name]], high[self.fields[name]] = 0.0, 1.0
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float64)
-        if action == "thrusts":
-            self.single_action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
-        else:
-            bound = np.concatenate([[1.0], np.asarray(max_rates_rps, dtype=float)]).astype(np.float32)
-            self.single_action_space = spaces.Box(-bound, bound, dtype=np.float32)
+        self.single_observation_space = observation_box(self.fields)
+        self.single_action_space = action_box(action, np.asarray(max_rates_rps, dtype=float))
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
         self._next_seed = np.arange(num_envs, dtype=np.int64) + self.scenario.seed

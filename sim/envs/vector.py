@@ -810,10 +810,8 @@ class Worlds:
         h = 0.5 * yaw_rate * dt
         sinc, lateral = _weights(h)
         seq = np.empty((2 * n + 1, x.size))
-        seq[0], seq[1::2], seq[2::2] = yaw, yaw_rate * dt, noise[:, 2]
-        yaws = np.cumsum(seq, axis=0)[0::2]  # the heading after 0, 1, ... n physics steps
-        seq[0], seq[1::2], seq[2::2] = v, accel * dt, noise[:, 3]
-        speeds = np.cumsum(seq, axis=0)[0::2]
+        yaws = _running(seq, yaw, yaw_rate * dt, noise[:, 2])[0::2]  # the heading after 0, 1, ... n physics steps
+        speeds = _running(seq, v, accel * dt, noise[:, 3])[0::2]
         mid = yaws[:-1] + h
         along = (speeds[:-1] + 0.5 * accel * dt) * dt * sinc
         c, s = np.cos(mid), np.sin(mid)
@@ -822,10 +820,8 @@ class Worlds:
             dx, dy = along * c - across * s, along * s + across * c
         else:
             dx, dy = along * c, along * s
-        seq[0], seq[1::2], seq[2::2] = x, dx, noise[:, 0]
-        x_end = np.cumsum(seq, axis=0)[-1]
-        seq[0], seq[1::2], seq[2::2] = y, dy, noise[:, 1]
-        y_end = np.cumsum(seq, axis=0)[-1]
+        x_end = _running(seq, x, dx, noise[:, 0])[-1]
+        y_end = _running(seq, y, dy, noise[:, 1])[-1]
         out = x_end, y_end, yaws[-1], speeds[-1]
         stopped = (speeds[1:] < 0.0).any(axis=0)
         if stopped.any():
@@ -1032,3 +1028,10 @@ class Worlds:
             mujoco.mju_quat2Mat(flat, quat)
             rotation[j] = flat.reshape(3, 3)
         return position, rotation
+
+
+def _running(seq: np.ndarray, start: np.ndarray, steps: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """The running sums of ``start``, then each physics step's increment and its noise in turn (``seq``, of
+    2 n + 1 rows, is the scratch they are laid out in): row 2 k is the value after k steps."""
+    seq[0], seq[1::2], seq[2::2] = start, steps, noise
+    return np.cumsum(seq, axis=0)

@@ -44,14 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--metrics", type=Path, help="write the metrics JSON here")
     run.add_argument("--seed", type=_nonnegative_int, help="override the scenario's seed")
-    run.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set car.start.speed_mps=2.0 (repeatable)",
-    )
+    _overrides(run, "override a scenario value, e.g. --set car.start.speed_mps=2.0 (repeatable)")
     run.add_argument("--quiet", action="store_true", help="print nothing but errors")
     run.add_argument(
         "--camera-images",
@@ -82,14 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("scenario", type=Path, help="scenario YAML file")
     render.add_argument("--time", type=float, default=None, help="seconds into the run (default: the end)")
     render.add_argument("--out", type=Path, required=True, help="PNG file to write")
-    render.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set car.start.speed_mps=2.0 (repeatable)",
-    )
+    _overrides(render, "override a scenario value, e.g. --set car.start.speed_mps=2.0 (repeatable)")
 
     sub.add_parser(
         "schema",
@@ -185,26 +171,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--variants", action="store_true", help="also run every scenario with each estimator/predictor variant"
     )
-    bench.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a value in every scenario (repeatable)",
-    )
+    _overrides(bench, "override a value in every scenario (repeatable)")
     bench.add_argument(
         "--address",
         default=None,
         help="run on this Ray cluster (default: $RAY_ADDRESS, else worker processes here); needs the [sweep] extra",
     )
-    bench.add_argument(
-        "--run-timeout",
-        type=_positive_float,
-        default=None,
-        metavar="S",
-        help="end a run that makes no progress for S seconds (status error; default 300)",
-    )
+    _run_timeout(bench)
 
     sweep = sub.add_parser(
         "sweep",
@@ -221,14 +194,24 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--jobs", type=_positive_int, default=None, help="runs at once (default: all cores / the cluster's CPUs)"
     )
-    sweep.add_argument(
+    _run_timeout(sweep)
+    return parser
+
+
+def _overrides(parser: argparse.ArgumentParser, meaning: str) -> None:
+    """A verb's repeatable ``--set KEY=VALUE`` (``args.overrides``)."""
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=meaning)
+
+
+def _run_timeout(parser: argparse.ArgumentParser) -> None:
+    """The bench's and the sweep's ``--run-timeout S``."""
+    parser.add_argument(
         "--run-timeout",
         type=_positive_float,
         default=None,
         metavar="S",
         help="end a run that makes no progress for S seconds (status error; default 300)",
     )
-    return parser
 
 
 def _positive_float(text: str) -> float:

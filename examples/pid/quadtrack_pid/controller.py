@@ -39,6 +39,7 @@ from quadtrack.contracts import (
     FloatArray,
     PartContext,
     Reference,
+    rpy_to_matrix,
 )
 from quadtrack.control.saturation import WrenchLimiter
 
@@ -47,7 +48,6 @@ from .quaternion import (
     matrix_to_quat,
     quat_inverse,
     quat_multiply,
-    rpy_to_matrix,
     shortest_rotation,
 )
 

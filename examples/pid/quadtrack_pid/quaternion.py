@@ -1,4 +1,5 @@
-"""The few quaternion operations PX4's attitude controller uses (wxyz, Hamilton product, body to world)."""
+"""The few quaternion operations PX4's attitude controller uses (wxyz, Hamilton product, body to world); the
+Euler-angle matrix is ``quadtrack.contracts.rpy_to_matrix``."""
 
 from __future__ import annotations
 
@@ -7,19 +8,6 @@ import math
 import numpy as np
 
 from quadtrack.contracts import FloatArray
-
-
-def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
-    """Body to world, ZYX Euler angles."""
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def quat_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
