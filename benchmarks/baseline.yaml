@@ -919,3 +919,104 @@ combinations:
       tracking.pos_err_max_steady_m: {max: 0.14}    # worst 0.102 m
       camera.rejected: {max: 2}    # worst 0
       solver.not_solved: {max: 0}
+# ppo (the learned policy, examples/ppo) lists neither hard-circle-2.5 nor traffic-figure-eight-2, which it follows
+# 17 and 24 cm off but never within 10 cm, nor the traffic suite's fast drives (highway-lane-change-14,
+# random-brisk, random-city, weaving-3), where it flips: it was trained on cars of at most 1.6 m/s. The leaderboard
+# reports them. Its paper scenarios are held to issue 31's target of 5 cm.
+  ppo:
+    hard-accel-14:
+      tracking.pos_rmse_steady_m: {max: 0.090}    # worst 0.0688 m
+      tracking.pos_err_max_steady_m: {max: 0.17}    # worst 0.128 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    hard-dropouts-30:
+      tracking.pos_rmse_steady_m: {max: 0.075}    # worst 0.0551 m
+      tracking.pos_err_max_steady_m: {max: 0.17}    # worst 0.130 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    hard-heading-cross-180:
+      tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0499 m
+      tracking.pos_err_max_steady_m: {max: 0.11}    # worst 0.084 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    hard-latency-fov:
+      tracking.pos_rmse_steady_m: {max: 0.070}    # worst 0.0513 m
+      tracking.pos_err_max_steady_m: {max: 0.16}    # worst 0.122 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    hard-outliers:
+      tracking.pos_rmse_steady_m: {max: 0.065}    # worst 0.0490 m
+      tracking.pos_err_max_steady_m: {max: 0.15}    # worst 0.108 m
+      camera.rejected: {max: 25}    # worst 19
+      solver.not_solved: {max: 0}
+    hard-poor-camera:
+      tracking.pos_rmse_steady_m: {max: 0.135}    # worst 0.1004 m
+      tracking.pos_err_max_steady_m: {max: 0.34}    # worst 0.257 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    hard-s-curve-2.5:
+      tracking.pos_rmse_steady_m: {max: 0.235}    # worst 0.1784 m
+      tracking.pos_err_max_steady_m: {max: 0.37}    # worst 0.282 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    hard-stop-and-go:
+      tracking.pos_rmse_steady_m: {max: 0.260}    # worst 0.1999 m
+      tracking.pos_err_max_steady_m: {max: 0.57}    # worst 0.436 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    paper-straight-0.25:
+      tracking.pos_rmse_steady_m: {max: 0.050}    # worst 0.0400 m; issue 31's target is 5 cm
+      tracking.pos_err_max_steady_m: {max: 0.08}    # worst 0.061 m
+      tracking.settle_time_s: {max: 4.0}    # worst 2.34 s; the paper's target is 4 s
+      estimation.pos_rmse_m: {max: 0.012}    # worst 0.0091 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    paper-straight-0.75:
+      tracking.pos_rmse_steady_m: {max: 0.050}    # worst 0.0414 m; issue 31's target is 5 cm
+      tracking.pos_err_max_steady_m: {max: 0.09}    # worst 0.062 m
+      tracking.settle_time_s: {max: 4.0}    # worst 2.38 s; the paper's target is 4 s
+      estimation.pos_rmse_m: {max: 0.014}    # worst 0.0094 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    paper-straight-1.25:
+      tracking.pos_rmse_steady_m: {max: 0.050}    # worst 0.0426 m; issue 31's target is 5 cm
+      tracking.pos_err_max_steady_m: {max: 0.09}    # worst 0.063 m
+      tracking.settle_time_s: {max: 4.0}    # worst 2.78 s; the paper's target is 4 s
+      estimation.pos_rmse_m: {max: 0.014}    # worst 0.0101 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    real-circle-2:
+      tracking.pos_rmse_steady_m: {max: 0.230}    # worst 0.1762 m
+      tracking.pos_err_max_steady_m: {max: 0.35}    # worst 0.268 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    real-stop-and-go:
+      tracking.pos_rmse_steady_m: {max: 0.265}    # worst 0.2036 m
+      tracking.pos_err_max_steady_m: {max: 0.56}    # worst 0.428 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    real-straight-0.25:
+      tracking.pos_rmse_steady_m: {max: 0.205}    # worst 0.1551 m
+      tracking.pos_err_max_steady_m: {max: 0.25}    # worst 0.187 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    real-straight-0.75:
+      tracking.pos_rmse_steady_m: {max: 0.175}    # worst 0.1319 m
+      tracking.pos_err_max_steady_m: {max: 0.21}    # worst 0.160 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    real-straight-1.25:
+      tracking.pos_rmse_steady_m: {max: 0.145}    # worst 0.1088 m
+      tracking.pos_err_max_steady_m: {max: 0.18}    # worst 0.134 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    traffic-stop-and-go:
+      tracking.pos_rmse_steady_m: {max: 0.330}    # worst 0.2501 m
+      tracking.pos_err_max_steady_m: {max: 0.60}    # worst 0.458 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}
+    traffic-urban-10:
+      tracking.pos_rmse_steady_m: {max: 0.485}    # worst 0.3727 m
+      tracking.pos_err_max_steady_m: {max: 1.38}    # worst 1.058 m
+      camera.rejected: {max: 2}    # worst 0
+      solver.not_solved: {max: 0}

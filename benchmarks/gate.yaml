@@ -9,3 +9,4 @@ combinations:
   pid: [controller.kind=pid]                                # PX4's cascaded PID for the LMPC
   ukf: [estimator.kind=ukf]                                 # filterpy's UKF for the IMM
   nmpc: [controller.kind=nmpc]                              # the nonlinear MPC (real-time iteration) for the LMPC
+  ppo: [controller.kind=ppo]                                # the policy learned with PPO (examples/ppo) for the LMPC

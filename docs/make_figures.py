@@ -6,6 +6,8 @@ Without a NAME it makes all of them. Each figure is one or more commands run fro
 - ``recording_*.png``: a scenario's default recording (``quadtrack run SCENARIO --rrd ...``) as rerun's web viewer
   shows it at the end of the run. The screenshot tool ``rrd_shot.sh`` takes it in headless Chromium.
 - ``leaderboard.png``: the leaderboard's figure, made from the committed results ``docs/data/leaderboard.jsonl``.
+- ``ppo_learning_curve.png``: the learned baseline's learning curve (``examples/ppo/plot_curve.py``), from the
+  committed log of its training, ``examples/ppo/learning_curve.csv``.
 - ``sweep_horizons``: the horizons sweep (``benchmarks/sweeps/horizons.yaml``): its summary, heat map and Pareto
   plot. It needs the ``[sweep]`` extra (Ray).
 - ``site_home.png``: the documentation site's home page in headless Chromium (``docs/site_check.py``, which also
@@ -113,6 +115,18 @@ class Sweep:
 
 
 @dataclass(frozen=True)
+class Script:
+    """A figure a script of the repository draws from committed data: ``python SCRIPT DATA OUT``."""
+
+    script: str
+    data: str
+    needs_browser = False
+
+    def commands(self, out: Path, _tmp: Path) -> list[list[str]]:
+        return [["python", self.script, self.data, str(out)]]
+
+
+@dataclass(frozen=True)
 class SiteShot:
     """The built documentation site: every page opened in headless Chromium, the home page's screenshot."""
 
@@ -123,7 +137,7 @@ class SiteShot:
         return [["python", "docs/site_check.py", "--shot", str(out)]]
 
 
-Figure = Render | Recording | Board | Sweep | SiteShot
+Figure = Render | Recording | Board | Sweep | Script | SiteShot
 
 FIGURES: dict[str, Figure] = {
     "demo.png": Render("scenarios/demo.yaml", 8.5),
@@ -133,6 +147,7 @@ FIGURES: dict[str, Figure] = {
     "recording_grasp_8.png": Recording("scenarios/grasp/straight_8.yaml", 300000),
     "recording_vision_camera.png": Recording("scenarios/vision/straight_1.25.yaml", 300000),
     "leaderboard.png": Board("benchmarks/leaderboard.yaml", "docs/data/leaderboard.jsonl"),
+    "ppo_learning_curve.png": Script("examples/ppo/plot_curve.py", "examples/ppo/learning_curve.csv"),
     "sweep_horizons": Sweep("benchmarks/sweeps/horizons.yaml", "horizons"),
     "site_home.png": SiteShot(),
 }

@@ -47,6 +47,7 @@ PUBLIC_MODULES: tuple[str, ...] = (
     "quadtrack.contracts",  # the messages and Protocols
     "quadtrack.control.allocation",  # mixing: wrench <-> rotor thrusts (``Allocator``)
     "quadtrack.control.saturation",  # saturation: the commanded acceleration, a deliverable wrench
+    "quadtrack.control.body_rates",  # the body-rate loop: a CTBR command as a body wrench (the Gym env's ``ctbr``)
 )
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 from quadtrack_pid import PX4Cascade
+from quadtrack_ppo import PPOController
 from quadtrack_se3 import SE3Controller
 from quadtrack_ukf import UKFTracker
 from quadtrack_ukf.tracker import YAW_RATE, ctra
@@ -49,9 +50,9 @@ def _context() -> PartContext:
     return seen[0]
 
 
-def _typed(ctx: PartContext) -> tuple[Controller, Controller, CarEstimator]:
+def _typed(ctx: PartContext) -> tuple[Controller, Controller, Controller, CarEstimator]:
     """The plugins as their Protocols (mypy checks that they implement them)."""
-    return SE3Controller(ctx), PX4Cascade(ctx), UKFTracker(ctx)
+    return SE3Controller(ctx), PX4Cascade(ctx), PPOController(ctx), UKFTracker(ctx)
 
 
 @pytest.mark.parametrize(
@@ -59,6 +60,7 @@ def _typed(ctx: PartContext) -> tuple[Controller, Controller, CarEstimator]:
     [
         ("se3", "quadtrack.controllers", "se3", SE3Controller),
         ("pid", "quadtrack.controllers", "pid", PX4Cascade),
+        ("ppo", "quadtrack.controllers", "ppo", PPOController),
         ("ukf", "quadtrack.estimators", "ukf", UKFTracker),
     ],
 )
@@ -77,7 +79,12 @@ def test_each_package_declares_its_entry_point(folder: str, group: str, name: st
 
 @pytest.mark.parametrize(
     ("cls", "override"),
-    [(SE3Controller, {"kp_pos": [6.5, 6.5, 15]}), (PX4Cascade, {"MPC_XY_P": 1.2}), (UKFTracker, {"alpha": 0.1})],
+    [
+        (SE3Controller, {"kp_pos": [6.5, 6.5, 15]}),
+        (PX4Cascade, {"MPC_XY_P": 1.2}),
+        (PPOController, {"weights": str(EXAMPLES / "ppo" / "quadtrack_ppo" / "weights.npz")}),
+        (UKFTracker, {"alpha": 0.1}),
+    ],
 )
 def test_the_params_take_the_issues_overrides_and_refuse_unknown_keys(cls: type, override: dict[str, object]) -> None:
     params = cls.Params.model_validate(override)  # type: ignore[attr-defined]
@@ -92,8 +99,8 @@ def test_the_params_take_the_issues_overrides_and_refuse_unknown_keys(cls: type,
 
 def test_the_plugins_implement_their_protocols_at_run_time() -> None:
     ctx = _context()
-    se3, pid, ukf = _typed(ctx)
-    for controller in (se3, pid):
+    se3, pid, ppo, ukf = _typed(ctx)
+    for controller in (se3, pid, ppo):
         times = controller.horizon_times
         assert times.ndim == 1 and times.size >= 2 and math.isclose(float(times[0]), ctx.control_dt)
         controller.reset()
@@ -118,7 +125,7 @@ def _quadtrack_imports(path: Path) -> set[str]:
 
 def test_the_examples_import_only_documented_modules() -> None:
     sources = sorted(p for p in EXAMPLES.glob("*/**/*.py") if ".egg-info" not in str(p))
-    assert {p.relative_to(EXAMPLES).parts[0] for p in sources} >= {"se3", "pid", "ukf"}  # every example folder
+    assert {p.relative_to(EXAMPLES).parts[0] for p in sources} >= {"se3", "pid", "ppo", "ukf"}  # every example folder
     used = {str(p.relative_to(EXAMPLES)): _quadtrack_imports(p) for p in sources}
     undocumented = {name: sorted(m - set(PUBLIC_MODULES)) for name, m in used.items() if m - set(PUBLIC_MODULES)}
     assert not undocumented, f"the examples import modules outside quadtrack.contracts.PUBLIC_MODULES: {undocumented}"
@@ -199,7 +206,12 @@ def test_the_ukf_takes_a_run_of_refused_frames_for_a_maneuver() -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("override", "target_m"),
-    [("controller.kind=se3", 0.05), ("controller.kind=pid", 0.10), ("estimator.kind=ukf", 0.05)],
+    [
+        ("controller.kind=se3", 0.05),
+        ("controller.kind=pid", 0.10),
+        ("controller.kind=ppo", 0.05),
+        ("estimator.kind=ukf", 0.05),
+    ],
 )
 def test_each_plugin_flies_the_paper_scenario_within_its_target(override: str, target_m: float, tmp_path: Path) -> None:
     """As a user flies it: ``quadtrack run scenarios/paper/straight_1.25.yaml --set controller.kind=se3``."""

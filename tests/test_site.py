@@ -100,7 +100,7 @@ def test_every_key_and_metric_is_on_its_page_with_its_pipes_escaped() -> None:
 
 def test_the_leaderboard_is_made_from_the_committed_results() -> None:
     lines = [json.loads(t) for t in gen.RESULTS.read_text().splitlines()]
-    assert {line["algorithm"]["label"] for line in lines} == {"paper", "default", "se3", "pid", "ukf", "nmpc"}
+    assert {line["algorithm"]["label"] for line in lines} == {"paper", "default", "se3", "pid", "ukf", "nmpc", "ppo"}
     assert {line["suite"] for line in lines} == {"paper", "hard", "traffic", "real", "aggressive"}
     assert set(lines[0]) == set(gen.KEPT)  # only what the table reads
     page = (DOCS / "leaderboard.md").read_text()
@@ -108,7 +108,7 @@ def test_the_leaderboard_is_made_from_the_committed_results() -> None:
     assert runs >= 6 and f"| paper | default | {runs} | " in page  # the paper suite's 3 scenarios, 2 seeds or more
     assert "![Steady RMSE per suite and combination" in page and (DOCS / "leaderboard.png").is_file()
     headline = gen.leaderboard_headline().splitlines()
-    assert headline[0].startswith("| combination | paper (cm, not ok) |") and len(headline) == 2 + 6
+    assert headline[0].startswith("| combination | paper (cm, not ok) |") and len(headline) == 2 + 7
     assert gen.leaderboard_headline() in README.read_text()
 
 

@@ -353,11 +353,12 @@ class Cameras:
         self.frames[ids] += 1
         unit = np.empty((m, 4))
         draws = np.empty((m, 3))
+        streams = self.rng
         for j, i in enumerate(ids.tolist()):
-            rng = self.rng[i]
+            rng = streams[i]
             assert rng is not None
-            unit[j] = rng.normal(0.0, 1.0, 4)
-            draws[j] = rng.random(3)  # dropped, outlier, and the outlier's direction: Camera._draw's order
+            rng.standard_normal(out=unit[j])  # Camera._draw's normal(0, 1, 4): 0 + 1 z is z
+            rng.random(out=draws[j])  # dropped, outlier, and the outlier's direction: Camera._draw's order
         dropped = draws[:, 0] < self.dropout[ids]
         outlier = draws[:, 1] < self.outlier_prob[ids]
         direction = -math.pi + (math.pi - -math.pi) * draws[:, 2]  # Generator.uniform(-pi, pi)
