@@ -72,7 +72,7 @@ def quadtrack_step(n: int, nthread: int | None, seed: int) -> tuple[Callable[[],
         nthread=nthread,
     )
     env.reset(seed=seed)
-    rng = np.random.default_rng(seed)  # the same random actions as RotorPy's below (Box.sample costs more)
+    env.action_space.seed(seed)
     resets, physics = [0], [0.0]
     batch = env.unwrapped.worlds.batch  # type: ignore[attr-defined]
     physics_step = batch.step
@@ -85,7 +85,7 @@ def quadtrack_step(n: int, nthread: int | None, seed: int) -> tuple[Callable[[],
     batch.step = timed
 
     def step() -> None:
-        _, _, terminated, truncated, _ = env.step(rng.uniform(-1.0, 1.0, (n, 4)))
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
         resets[0] += int(np.count_nonzero(terminated | truncated))
 
     step.resets = resets  # type: ignore[attr-defined]

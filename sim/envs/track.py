@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import fields as dataclass_fields
 from dataclasses import is_dataclass
 from pathlib import Path
@@ -256,6 +256,7 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         self._episode = -1
         self._loop: Stepper | None = None
         self._metrics: dict[str, Any] | None = None
+        self._pending: Callable[[], dict[str, Any]] | None = None  # an interrupted episode's metrics, made when asked
         self._algorithm: dict[str, Any] | None = None
         self._tracker: _Policy | None = None
         self._flight: Flight | None = None
@@ -327,6 +328,8 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
 
     def metrics(self) -> dict[str, Any] | None:
         """The last finished episode's metrics (``quadtrack run --metrics``'s record), ``None`` before one ends."""
+        if self._pending is not None:
+            self._metrics, self._pending = self._pending(), None
         return self._metrics
 
     def close(self) -> None:
@@ -484,10 +487,14 @@ class TrackEnv(gym.Env[np.ndarray, Any]):
         if status is not None and reason is not None and not loop.done:
             loop.stop(status, f"{reason} (t = {loop.trace.steps * loop.dt:.2f} s)")
         outcome = loop.finish()
-        assert self._flight is not None and self._algorithm is not None
-        self._metrics = self._flight.metrics(
-            loop.trace, outcome, seed=self._seed, overrides=self.overrides, algorithm=self._algorithm
-        )
+        flight, algorithm, seed, overrides = self._flight, self._algorithm, self._seed, self.overrides
+        assert flight is not None and algorithm is not None
+
+        def metrics() -> dict[str, Any]:
+            return flight.metrics(loop.trace, outcome, seed=seed, overrides=overrides, algorithm=algorithm)
+
+        # an episode a reset or close cuts short: its metrics when asked (most never are; a reset stays cheap)
+        self._metrics, self._pending = (None, metrics) if status == "interrupted" else (metrics(), None)
 
 
 class TrackVecEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):

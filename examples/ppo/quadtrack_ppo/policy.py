@@ -10,8 +10,9 @@ quad's heading (so one policy serves every direction of travel), its attitude an
 - ``roll``, ``pitch`` (rad), ``sin`` and ``cos`` of the heading error (the quad's heading less the target's);
 - ``body_rates`` (3): rad/s, over 3.
 
-The action (4, in [-1, 1]) is the ``ctbr`` action of ``quadtrack/Track-v0``: collective thrust over the rotors'
-summed range, body rates over ``MAX_RATES_RPS``.
+The action (4, in [-1, 1]) is the ``ctbr`` action of ``quadtrack/Track-v0``: the collective thrust normalized over
+the rotors' summed range, and the body rates in rad/s, so within 1 rad/s (the network's output is clipped to
+[-1, 1], in training as in flight; the env's own limits, ``MAX_RATES_RPS``, are wider).
 """
 
 from __future__ import annotations
