@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 from rerun.chunk import RrdReader
+from stopping import stop_with
 
 from quadtrack.paths import SCENARIOS
 from quadtrack.tools.cli import main
@@ -219,8 +220,7 @@ def test_sigint_stops_a_run_in_the_foreground_and_the_background(tmp_path: Path,
         while (not log.is_file() or log.stat().st_size == 0) and time.monotonic() < deadline:
             time.sleep(0.05)  # the loop is stepping
         time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
+        _, err = stop_with(proc, signal.SIGINT, 60)
         assert proc.returncode == 1, err
     finally:
         if proc.poll() is None:

@@ -17,6 +17,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from stopping import stop_with
 
 from quadtrack.control.mpc import QPResult
 from quadtrack.errors import ConfigError
@@ -400,6 +401,8 @@ def test_falling_behind_ends_the_run_not_tracking_not_diverged(tmp_path: Path) -
 
 
 # -- interruption -------------------------------------------------------------------------------------------
+
+
 def _interrupt(args: list[str], ready, timeout: float = 60.0, sig: int = signal.SIGINT) -> subprocess.CompletedProcess:
     """Start quadtrack, wait until ``ready(proc)`` says the work is under way, then press Ctrl-C (or send ``sig``)."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -410,8 +413,7 @@ def _interrupt(args: list[str], ready, timeout: float = 60.0, sig: int = signal.
     while not ready(proc) and time.monotonic() - t0 < timeout:
         time.sleep(0.05)
     time.sleep(0.5)
-    proc.send_signal(sig)
-    out, err = proc.communicate(timeout=timeout)
+    out, err = stop_with(proc, sig, timeout)
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
