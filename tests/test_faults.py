@@ -95,7 +95,7 @@ REASONS = {
     "exit": "failed to build: SystemExit: 3",
     "os_exit": "its worker process exited with code 5",
     "segv": "its worker process was killed by SIGSEGV",
-    "hang": "no progress for 20 s (--run-timeout)",
+    "hang": "no progress for 10 s (--run-timeout)",
 }
 
 
@@ -107,7 +107,7 @@ def test_a_bench_survives_plugins_that_exit_crash_and_hang(tmp_path: Path, capsy
     a = scenario(tmp_path / "a.yaml", "fault-a", faults)
     b = scenario(tmp_path / "b.yaml", "fault-b", {seed: faults[(seed + 1) % 4 + 1] for seed in faults})
     out = tmp_path / "bench"
-    code = main(["bench", str(a), str(b), "--trials", "5", "--jobs", "2", "--out", str(out), "--run-timeout", "20"])
+    code = main(["bench", str(a), str(b), "--trials", "5", "--jobs", "2", "--out", str(out), "--run-timeout", "10"])
     assert code == 1
     found = rows(out)
     assert len(found) == 10

@@ -201,6 +201,22 @@ def test_view_without_a_display_and_the_web_viewer(tmp_path: Path, capsys, monke
 
 
 @pytest.mark.slow
+def test_no_figures_leaves_the_summary_results_and_leaderboard_and_draws_nothing(tmp_path: Path) -> None:
+    """``--no-figures`` (CI's gates): a bench and a compare write what they always do but no PNG."""
+    combos = tmp_path / "combos.yaml"
+    combos.write_text("combinations:\n  default: []\n  short: [mpc.horizon=20]\n")
+    scenario = [str(SCENARIOS / "paper" / "straight_0.25.yaml"), "--trials", "1", "--jobs", "1"]
+    scenario += ["--set", "duration_s=1"]
+    bench, compare = tmp_path / "bench", tmp_path / "compare"
+    assert main(["bench", *scenario, "--out", str(bench), "--no-figures"]) == 0
+    assert main(["bench", *scenario, "--out", str(compare), "--compare", str(combos), "--no-figures"]) == 0
+    assert (bench / "summary.md").is_file() and (bench / "results.jsonl").read_text().count("\n") == 1
+    assert (compare / "leaderboard.md").is_file() and (compare / "short" / "results.jsonl").is_file()
+    assert not list(tmp_path.rglob("*.png"))
+    assert main(["bench", "--results", str(bench), "--no-figures"]) == 2  # nothing runs, so nothing to leave out
+
+
+@pytest.mark.slow
 def test_figures_small_multiples_and_the_worst_trial(tmp_path: Path) -> None:
     from quadtrack.tools.figures import ErrorCurves, tracking_error_figure
 

@@ -424,16 +424,19 @@ def test_ctrl_c_during_run_leaves_a_valid_recording(tmp_path: Path) -> None:
     rrd, metrics = tmp_path / "long.rrd", tmp_path / "long.json"
     # the run announces its start on stdout; once its recording has grown (rows go out at least every second of
     # wall time) the loop is stepping, and 600 s of simulation leave the signal landing inside it
+    # (the first size is the first the file has: it appears a moment after the announcement)
     partial = tmp_path / "long.partial.rrd"
-    seen: list[int] = []
+    announced: list[bool] = []
+    sizes: list[int] = []
 
     def stepping(proc: subprocess.Popen) -> bool:
-        if not seen:
-            seen.append(0 if not proc.stdout.readline().startswith("running") else 1)
+        if not announced:
+            announced.append(proc.stdout.readline().startswith("running"))
             return False
         size = partial.stat().st_size if partial.exists() else 0
-        seen.append(size)
-        return len(seen) > 2 and seen[1] > 0 and size > seen[1]
+        if size > 0:
+            sizes.append(size)
+        return announced[0] and len(sizes) > 1 and size > sizes[0]
 
     done = _interrupt(["run", str(scenario), "--rrd", str(rrd), "--metrics", str(metrics)], stepping)
     assert done.returncode == 1, done.stderr

@@ -403,11 +403,11 @@ def test_a_sweep_ends_a_run_that_hangs_and_goes_on_after_one_that_crashes(tmp_pa
     spec = _spec(tmp_path, [scenario], grid={"mpc.horizon": [20]}, trials=3)
     out = tmp_path / "out"
     path = os.pathsep.join(filter(None, [str(tests), os.environ.get("PYTHONPATH")]))
-    done = _sweep([str(spec), "--out", str(out), "--jobs", "2", "--run-timeout", "30"], env={"PYTHONPATH": path})
+    done = _sweep([str(spec), "--out", str(out), "--jobs", "2", "--run-timeout", "10"], env={"PYTHONPATH": path})
     assert done.returncode == 1, done.stderr
     lines = {line["seed"]: line for line in _lines(out / "results.jsonl")}
     assert sorted(lines) == [0, 1, 2] and lines[0]["status"] in ("ok", "not_tracking")
-    assert lines[1]["status"] == "error" and "no progress for 30 s (--run-timeout)" in lines[1]["reason"]
+    assert lines[1]["status"] == "error" and "no progress for 10 s (--run-timeout)" in lines[1]["reason"]
     assert lines[2]["status"] == "error" and "died" in lines[2]["reason"]
     assert "Traceback" not in done.stderr
 

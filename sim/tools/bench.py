@@ -203,7 +203,7 @@ def run_bench(args: argparse.Namespace) -> int:
     write_atomic(out / "summary.md", text)
     print(text)
     # a stopped bench ends now: its summary, not its figures (drawing takes seconds on a loaded machine)
-    drawn = stop.signum is None
+    drawn = stop.signum is None and not args.no_figures
     figures = write_figures(order, collected, out, min(executor.workers, os.cpu_count() or 1)) if drawn else []
     for f in figures:
         print(f"figure: {f}")
@@ -333,6 +333,7 @@ def judge_results(args: argparse.Namespace) -> int:
             ("--jobs", args.jobs),
             ("--out", args.out if args.compare is None else None),
             ("--rrd", args.rrd),
+            ("--no-figures", getattr(args, "no_figures", False)),
             ("--force", args.force),
             ("--variants", args.variants),
             ("--set", args.overrides),

@@ -166,6 +166,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("--rrd", action="store_true", help="keep a recording of every run")
     bench.add_argument(
+        "--no-figures", action="store_true", help="draw no figures (the summary, results and check as ever; CI's gate)"
+    )
+    bench.add_argument(
         "--force", action="store_true", help="write into a non-empty --out directory that is not a previous bench's"
     )
     bench.add_argument(

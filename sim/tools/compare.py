@@ -121,11 +121,12 @@ def run_compare(args: argparse.Namespace) -> int:
         where = out / combo.label
         text = summary_markdown(order, theirs, wall, executor.workers, interrupted, own=own, combination=combo.label)
         write_atomic(where / "summary.md", text)
-        figures = write_figures(order, theirs, where, min(executor.workers, os.cpu_count() or 1), combo.label)
+        workers = min(executor.workers, os.cpu_count() or 1)
+        figures = [] if args.no_figures else write_figures(order, theirs, where, workers, combo.label)
         count = sum(len(c.metrics) for c in theirs.values())
         print(f"{combo.label}: {_count(count, 'run')}, {where / 'summary.md'}, {_count(len(figures), 'figure')}")
         runs += [(combo.label, m) for scenario in order if scenario in theirs for m in theirs[scenario].metrics]
-    text = write_board(out, cells(runs, [c.label for c in combos]), runs)
+    text = write_board(out, cells(runs, [c.label for c in combos]), () if args.no_figures else runs)  # (): no figure
     print(text)
     print(f"leaderboard: {_written(out)} ({len(runs)} runs in {wall:.1f} s)")
     if args.export is not None:
