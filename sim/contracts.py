@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar, Literal, Protocol, TypeVar
+from typing import Any, ClassVar, Literal, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -764,6 +764,17 @@ class Sensor(Protocol[MessageT_co]):
     def read(self, t: float) -> MessageT_co | None:
         """A message delivered by ``t`` and not read before (``None``: nothing new): the newest of them (the state
         sensor), or the oldest, one per read (the camera)."""
+        ...
+
+
+@runtime_checkable
+class PictureSource(Protocol):
+    """A camera sensor that renders pictures (quadtrack's ``rendered`` camera): the recording draws its last
+    picture, and what was found in it, at each frame instead of rendering one of its own. The picture is a
+    ``quadtrack.components.rendered.CameraPicture`` or an RGB image (H, W, 3) of uint8; ``None`` before the first."""
+
+    def last_picture(self) -> Any:
+        """The newest picture taken (``None``: none yet)."""
         ...
 
 

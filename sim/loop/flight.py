@@ -63,7 +63,8 @@ class Flight:
     def _pictures(self, recording: Recording) -> Any:
         """What draws the down camera's pictures into the recording: a rendered camera's own (its pictures and the
         marker found in them, as they were: no second render), or a renderer of the world's when asked."""
-        images = getattr(self.parts.plant.camera, "last_picture", None)
+        source = self.parts.plant.pictures()
+        images = None if source is None else source.last_picture
         if images is None and recording.camera_images:
             from quadtrack.loop.render import DownCamera
 

@@ -26,6 +26,7 @@ from quadtrack.contracts import (
     Command,
     FloatArray,
     Observation,
+    PictureSource,
     QuadTruth,
     Sensor,
     StateMeasurement,
@@ -204,6 +205,10 @@ class Plant:
     @property
     def camera_stats(self) -> CameraStats:
         return self.camera.stats
+
+    def pictures(self) -> PictureSource | None:
+        """The camera, if it renders pictures (``quadtrack.contracts.PictureSource``), for the recording."""
+        return self.camera if isinstance(self.camera, PictureSource) else None
 
     def truth(self) -> Truth:
         car, world = self.car, self.world
