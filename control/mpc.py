@@ -42,6 +42,7 @@ import dataclasses
 import functools
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Annotated
@@ -457,6 +458,72 @@ class _Condensed:
     bounds: list[_Bound]  # the soft families' bounds at this linearization's heading
 
 
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """What a ``LinearMPC``'s set-up makes from its airframe, config and period alone (read-only): the soft
+    families' rows, the condensed matrices at heading 0, OSQP's variable scaling and sparsity patterns, and the
+    warm start's shift maps. Controllers of the same three in one process (a bench worker's runs, a sweep's cell)
+    share it; each still sets up its own solver."""
+
+    bounds: tuple[_Bound, ...]
+    moving_order: tuple[int, ...]
+    penalties: FloatArray
+    quadratics: FloatArray
+    turned: bool
+    model: HoverModel
+    condensed: _Condensed
+    d: FloatArray
+    a_mask: np.ndarray
+    p_mask: np.ndarray
+    a_idx: tuple[np.ndarray, np.ndarray]
+    p_idx: tuple[np.ndarray, np.ndarray]
+    x_shift: np.ndarray
+    y_shift: np.ndarray
+
+    def frozen(self) -> _Setup:
+        """This set-up with every array read-only (a shared one is never written)."""
+        arrays = [self.penalties, self.quadratics, self.d, self.a_mask, self.p_mask, self.x_shift, self.y_shift]
+        arrays += [*self.a_idx, *self.p_idx, self.model.a, self.model.b, self.model.bd]
+        arrays += [v for v in vars(self.condensed).values() if isinstance(v, np.ndarray)]
+        for array in arrays:
+            array.flags.writeable = False
+        return self
+
+
+# _Setup's fields from d on, as _setup_osqp makes them
+_Made = tuple[
+    FloatArray,
+    np.ndarray,
+    np.ndarray,
+    tuple[np.ndarray, np.ndarray],
+    tuple[np.ndarray, np.ndarray],
+    np.ndarray,
+    np.ndarray,
+]
+_SETUPS: OrderedDict[tuple[object, ...], _Setup] = OrderedDict()  # the newest few, by _setup_key
+_SETUPS_KEPT = 8
+
+
+def _frozen_value(value: object) -> object:
+    """A hashable stand-in equal for equal values: arrays by their bytes, dataclasses field by field."""
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, value.dtype.str, value.tobytes())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        fields = tuple((f.name, _frozen_value(getattr(value, f.name))) for f in dataclasses.fields(value))
+        return (type(value).__qualname__, fields)
+    if isinstance(value, tuple | list):
+        return tuple(_frozen_value(v) for v in value)
+    if hasattr(value, "model_dump_json"):  # a solver's settings (pydantic)
+        return (type(value).__qualname__, value.model_dump_json())
+    hash(value)
+    return value
+
+
+def _setup_key(airframe: Airframe, config: MPCConfig, dt: float) -> tuple[object, ...]:
+    """What a set-up is made from: the airframe, the config, the period and the table of soft families."""
+    return (_frozen_value(airframe), _frozen_value(config), float(dt), _frozen_value(SOFT_FAMILIES))
+
+
 class LinearMPC:
     """The receding-horizon controller. ``solve(x, reference)`` once per control step."""
 
@@ -470,7 +537,14 @@ class LinearMPC:
         self.n = state_dim(airframe.rotor_time_constant_s)  # state dimension: 12, or 16 with the rotor lag
         self._horizon_times = np.arange(1, self.P + 1, dtype=float) * dt
         self._horizon_times.flags.writeable = False
-        penalties, quadratics, turned = self._lay_out_bounds()
+        key = _setup_key(airframe, config, dt)
+        shared = _SETUPS.get(key)
+        if shared is None:
+            penalties, quadratics, turned = self._lay_out_bounds()
+        else:
+            _SETUPS.move_to_end(key)
+            self._bounds, self._moving_order = list(shared.bounds), list(shared.moving_order)
+            penalties, quadratics, turned = shared.penalties, shared.quadratics, shared.turned
         self._sees = config.view is not None  # the view family is on: the reference's look_at is used
         self.n_families = penalties.size  # the config's families of SOFT_FAMILIES
         self.n_slack = self.n_families * self.P  # one slack per family and step k = 1..P
@@ -498,8 +572,18 @@ class LinearMPC:
         # a new heading is the same problem in turned axes when the cost and the constraints do not see the turn
         self._turnable = not turned and w_p[0] == w_p[1] and w_v[0] == w_v[1]
         self._axes_yaw = 0.0  # the heading the condensed matrices were made at
-        self._build(self._linearized(0.0))
-        self._setup_osqp()
+        if shared is None:
+            self._build(self._linearized(0.0))
+        else:
+            self.model, self._m = shared.model, shared.condensed
+        made = self._setup_osqp(shared)
+        if shared is None:
+            _SETUPS[key] = _Setup(
+                tuple(self._bounds), tuple(self._moving_order), penalties, quadratics, turned, self.model, self._m,
+                *made,
+            ).frozen()  # fmt: skip
+            while len(_SETUPS) > _SETUPS_KEPT:
+                _SETUPS.popitem(last=False)
 
     @property
     def horizon_times(self) -> FloatArray:
@@ -575,7 +659,7 @@ class LinearMPC:
             moving_rows[j] = slice(row, row + bounds[j][1].shape[0])
             row = moving_rows[j].stop
         row = self.n_u
-        self._bounds: list[_Bound] = []
+        self._bounds = []
         for j, (upper, select, slack, limit, scale, steps, own) in enumerate(bounds):
             qp = slice(row, row + select.shape[0])
             bound = _Bound(upper, qp, select, slack, limit, scale, steps, moving_rows[j], own, faces.get(j))
@@ -703,17 +787,23 @@ class LinearMPC:
         d = self._d
         return m.hessian * np.outer(d, d), m.constraints * d
 
-    def _setup_osqp(self) -> None:
-        # Variables are scaled so the Hessian has a unit diagonal: thrust and torque deviations differ by
-        # orders of magnitude in their effect, and ADMM converges far faster on the equilibrated problem.
-        self._d = 1.0 / np.sqrt(np.diag(self._m.hessian))
-        # A fixed sparsity pattern: the union of the structural nonzeros at this and a generic heading, so a
-        # relinearization never needs an entry the pattern lacks.
-        generic = self._condense(self._linearized(0.7))
-        a_mask = (self._m.constraints != 0) | (generic.constraints != 0)
-        p_mask = np.triu((self._m.hessian != 0) | (generic.hessian != 0))
-        self._a_idx = self._pattern(a_mask)
-        self._p_idx = self._pattern(p_mask)
+    def _setup_osqp(self, shared: _Setup | None = None) -> _Made:
+        """Set up the solver, with the scaling, patterns and shift maps of ``shared`` if given (else made here);
+        returns those (``_Setup``'s fields from ``d`` on)."""
+        if shared is None:
+            # Variables are scaled so the Hessian has a unit diagonal: thrust and torque deviations differ by
+            # orders of magnitude in their effect, and ADMM converges far faster on the equilibrated problem.
+            self._d = 1.0 / np.sqrt(np.diag(self._m.hessian))
+            # A fixed sparsity pattern: the union of the structural nonzeros at this and a generic heading, so a
+            # relinearization never needs an entry the pattern lacks.
+            generic = self._condense(self._linearized(0.7))
+            a_mask = (self._m.constraints != 0) | (generic.constraints != 0)
+            p_mask = np.triu((self._m.hessian != 0) | (generic.hessian != 0))
+            self._a_idx = self._pattern(a_mask)
+            self._p_idx = self._pattern(p_mask)
+        else:
+            self._d, a_mask, p_mask = shared.d, shared.a_mask, shared.p_mask
+            self._a_idx, self._p_idx = shared.a_idx, shared.p_idx
         p_scaled, a_scaled = self._scaled(self._m)
         a_csc = self._csc(a_scaled, a_mask, self._a_idx)
         p_csc = self._csc(p_scaled, p_mask, self._p_idx)
@@ -726,8 +816,11 @@ class LinearMPC:
         self._u[: self.n_u] = np.tile(self.airframe.thrust_max_n - hover_t, self.M)
         self._l[end:] = 0.0
         self._inv_d = 1.0 / self._d
-        self._x_shift = self._shift_map(self.n_u, self.n_slack)
-        self._y_shift = self._dual_shift_map(n_rows)
+        if shared is None:
+            self._x_shift = self._shift_map(self.n_u, self.n_slack)
+            self._y_shift = self._dual_shift_map(n_rows)
+        else:
+            self._x_shift, self._y_shift = shared.x_shift, shared.y_shift
         self._y_prev: FloatArray | None = None
         self._y_cold = np.zeros(n_rows)
         self._y_cold[end:] = -self._slack_linear
@@ -760,6 +853,7 @@ class LinearMPC:
             if isinstance(b.limit, str)
         ]
         self._path_in = np.zeros(self._m.path.shape[1])
+        return self._d, a_mask, p_mask, self._a_idx, self._p_idx, self._x_shift, self._y_shift
 
     def _shift_map(self, n_inputs: int, n_per_step: int) -> np.ndarray:
         """Source index of each entry of a vector laid out as [M input blocks | blocks of P per-step rows] one

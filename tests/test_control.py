@@ -336,3 +336,29 @@ def test_a_soft_family_is_one_table_entry(airframe, monkeypatch) -> None:
     assert np.linalg.norm(xs[-1, POS] - [0.0, 0.0, 3.0]) < 0.02
     with pytest.raises(ValueError, match="climb"):
         LinearMPC(airframe, MPCConfig(), DT)  # five penalties for six families
+
+
+def test_controllers_of_one_airframe_config_and_period_share_their_set_up_and_solve_alike(airframe, monkeypatch):
+    """A bench worker's runs build the MPC's matrices once: a second LinearMPC of the same airframe, config and
+    period reuses the first's set-up (read-only) and solves exactly as one set up afresh; another config does not."""
+    from quadtrack.control import mpc as mpc_module
+
+    monkeypatch.setattr(mpc_module, "_SETUPS", type(mpc_module._SETUPS)())
+    config = MPCConfig(speed_limit_mps=2.0)  # not turnable: the turn below relinearizes the matrices too
+    x = hover_state((0.3, -0.2, 1.0), yaw=0.4)
+    ref = still_reference(LinearMPC(airframe, config, DT), (1.0, 0.5, 1.5), yaw=1.2)
+
+    def flown(mpc: LinearMPC) -> np.ndarray:
+        return np.array([r.thrusts for r in simulate_linear(mpc, x, ref, 40)[1]])
+
+    first = LinearMPC(airframe, config, DT)
+    second = LinearMPC(airframe, config, DT)
+    assert len(mpc_module._SETUPS) == 1 and second._m is first._m and second._y_shift is first._y_shift
+    assert not second._m.hessian.flags.writeable and not second._d.flags.writeable
+    assert second._solver is not first._solver
+    assert LinearMPC(airframe, dataclasses.replace(config, horizon=20), DT)._m is not first._m
+    assert len(mpc_module._SETUPS) == 2
+    reference = flown(first)
+    monkeypatch.setattr(mpc_module, "_SETUPS", type(mpc_module._SETUPS)())  # afresh: nothing to share
+    np.testing.assert_array_equal(flown(second), reference)
+    np.testing.assert_array_equal(flown(LinearMPC(airframe, config, DT)), reference)
