@@ -460,10 +460,10 @@ class _Condensed:
 
 @dataclass(frozen=True, eq=False)
 class _Setup:
-    """What a ``LinearMPC``'s set-up makes from its airframe, config and period alone (read-only): the soft
-    families' rows, the condensed matrices at heading 0, OSQP's variable scaling and sparsity patterns, and the
-    warm start's shift maps. Controllers of the same three in one process (a bench worker's runs, a sweep's cell)
-    share it; each still sets up its own solver."""
+    """What a ``LinearMPC``'s set-up makes from its airframe, config, period and the table of soft families
+    alone (read-only, ``_setup_key``): the families' rows, the condensed matrices at heading 0, OSQP's variable
+    scaling and sparsity patterns, and the warm start's shift maps. Controllers of the same four in one process (a
+    bench worker's runs, a sweep's cell) share it; each still sets up its own solver."""
 
     bounds: tuple[_Bound, ...]
     moving_order: tuple[int, ...]
