@@ -338,6 +338,7 @@ def test_a_soft_family_is_one_table_entry(airframe, monkeypatch) -> None:
         LinearMPC(airframe, MPCConfig(), DT)  # five penalties for six families
 
 
+@pytest.mark.slow
 def test_controllers_of_one_airframe_config_and_period_share_their_set_up_and_solve_alike(airframe, monkeypatch):
     """A bench worker's runs build the MPC's matrices once: a second LinearMPC of the same airframe, config and
     period reuses the first's set-up (read-only) and solves exactly as one set up afresh; another config does not."""

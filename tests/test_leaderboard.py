@@ -261,6 +261,7 @@ def test_the_baseline_holds_each_combinations_row_and_keeps_scenarios_for_the_de
         load_baseline(bad)
 
 
+@pytest.mark.slow
 def test_make_baseline_writes_each_combinations_section_and_the_default_as_before(tmp_path: Path) -> None:
     out = tmp_path / "board"
     write_results(out / "default" / "results.jsonl", [record("paper-straight-1.25", 0, 0.01, 0.03)])

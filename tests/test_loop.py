@@ -155,6 +155,7 @@ def test_loop_deterministic_with_and_without_recording(tmp_path: Path) -> None:
     np.testing.assert_array_equal(a.view("quad_pos"), b.view("quad_pos"))
 
 
+@pytest.mark.slow
 def test_render_writes_a_picture(tmp_path: Path) -> None:
     import matplotlib.image
 
