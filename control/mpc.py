@@ -490,16 +490,6 @@ class _Setup:
         return self
 
 
-# _Setup's fields from d on, as _setup_osqp makes them
-_Made = tuple[
-    FloatArray,
-    np.ndarray,
-    np.ndarray,
-    tuple[np.ndarray, np.ndarray],
-    tuple[np.ndarray, np.ndarray],
-    np.ndarray,
-    np.ndarray,
-]
 _SETUPS: OrderedDict[tuple[object, ...], _Setup] = OrderedDict()  # the newest few, by _setup_key
 _SETUPS_KEPT = 8
 
@@ -567,23 +557,16 @@ class LinearMPC:
         self.solves = 0
         self._plan: FloatArray | None = None  # last solved U (4M,), for warm start and fallback
         self._z_prev: FloatArray | None = None
-        self._d: FloatArray = np.zeros(0)  # the variable scaling, fixed at set-up (_setup_osqp)
         w_p, w_v = config.position_weight, config.velocity_weight
         # a new heading is the same problem in turned axes when the cost and the constraints do not see the turn
         self._turnable = not turned and w_p[0] == w_p[1] and w_v[0] == w_v[1]
         self._axes_yaw = 0.0  # the heading the condensed matrices were made at
         if shared is None:
-            self._build(self._linearized(0.0))
-        else:
-            self.model, self._m = shared.model, shared.condensed
-        made = self._setup_osqp(shared)
-        if shared is None:
-            _SETUPS[key] = _Setup(
-                tuple(self._bounds), tuple(self._moving_order), penalties, quadratics, turned, self.model, self._m,
-                *made,
-            ).frozen()  # fmt: skip
+            shared = _SETUPS[key] = self._make_setup(penalties, quadratics, turned)
             while len(_SETUPS) > _SETUPS_KEPT:
                 _SETUPS.popitem(last=False)
+        self.model, self._m = shared.model, shared.condensed
+        self._setup_osqp(shared)
 
     @property
     def horizon_times(self) -> FloatArray:
@@ -676,8 +659,7 @@ class LinearMPC:
     def _build(self, model: HoverModel) -> None:
         self.model = model
         self._m = self._condense(model)
-        if self._d.size:  # set up: q_u in OSQP's scaled variables
-            self._q_map = self._m.q_map * self._d[: self.n_u, None]
+        self._q_map = self._m.q_map * self._d[: self.n_u, None]  # q_u in OSQP's scaled variables
 
     def _condense(self, model: HoverModel) -> _Condensed:
         """Condensed prediction matrices and everything derived from them, for one linearization."""
@@ -787,28 +769,49 @@ class LinearMPC:
         d = self._d
         return m.hessian * np.outer(d, d), m.constraints * d
 
-    def _setup_osqp(self, shared: _Setup | None = None) -> _Made:
-        """Set up the solver, with the scaling, patterns and shift maps of ``shared`` if given (else made here);
-        returns those (``_Setup``'s fields from ``d`` on)."""
-        if shared is None:
-            # Variables are scaled so the Hessian has a unit diagonal: thrust and torque deviations differ by
-            # orders of magnitude in their effect, and ADMM converges far faster on the equilibrated problem.
-            self._d = 1.0 / np.sqrt(np.diag(self._m.hessian))
-            # A fixed sparsity pattern: the union of the structural nonzeros at this and a generic heading, so a
-            # relinearization never needs an entry the pattern lacks.
-            generic = self._condense(self._linearized(0.7))
-            a_mask = (self._m.constraints != 0) | (generic.constraints != 0)
-            p_mask = np.triu((self._m.hessian != 0) | (generic.hessian != 0))
-            self._a_idx = self._pattern(a_mask)
-            self._p_idx = self._pattern(p_mask)
-        else:
-            self._d, a_mask, p_mask = shared.d, shared.a_mask, shared.p_mask
-            self._a_idx, self._p_idx = shared.a_idx, shared.p_idx
+    def _make_setup(self, penalties: FloatArray, quadratics: FloatArray, turned: bool) -> _Setup:
+        """The shared part of the set-up (``_Setup``), once the bounds are laid out (``_lay_out_bounds``)."""
+        model = self._linearized(0.0)
+        m = self._condense(model)
+        # Variables are scaled so the Hessian has a unit diagonal: thrust and torque deviations differ by
+        # orders of magnitude in their effect, and ADMM converges far faster on the equilibrated problem.
+        d = 1.0 / np.sqrt(np.diag(m.hessian))
+        # A fixed sparsity pattern: the union of the structural nonzeros at this and a generic heading, so a
+        # relinearization never needs an entry the pattern lacks.
+        generic = self._condense(self._linearized(0.7))
+        a_mask = (m.constraints != 0) | (generic.constraints != 0)
+        p_mask = np.triu((m.hessian != 0) | (generic.hessian != 0))
+        return _Setup(
+            bounds=tuple(self._bounds),
+            moving_order=tuple(self._moving_order),
+            penalties=penalties,
+            quadratics=quadratics,
+            turned=turned,
+            model=model,
+            condensed=m,
+            d=d,
+            a_mask=a_mask,
+            p_mask=p_mask,
+            a_idx=self._pattern(a_mask),
+            p_idx=self._pattern(p_mask),
+            x_shift=self._shift_map(self.n_u, self.n_slack),
+            y_shift=self._dual_shift_map(self._n_rows),
+        ).frozen()
+
+    @property
+    def _n_rows(self) -> int:
+        """OSQP's constraint rows: the rotors', the soft families', then the slacks' s >= 0."""
+        return (self._bounds[-1].qp.stop if self._bounds else self.n_u) + self.n_slack
+
+    def _setup_osqp(self, shared: _Setup) -> None:
+        """Set up this controller's own solver on the shared scaling and patterns."""
+        self._d, a_mask, p_mask = shared.d, shared.a_mask, shared.p_mask
+        self._a_idx, self._p_idx = shared.a_idx, shared.p_idx
         p_scaled, a_scaled = self._scaled(self._m)
         a_csc = self._csc(a_scaled, a_mask, self._a_idx)
         p_csc = self._csc(p_scaled, p_mask, self._p_idx)
-        end = self._bounds[-1].qp.stop if self._bounds else self.n_u  # the slacks' rows s >= 0 follow
-        n_rows = end + self.n_slack
+        n_rows = self._n_rows
+        end = n_rows - self.n_slack  # the slacks' rows s >= 0 follow
         self._l = np.full(n_rows, -np.inf)
         self._u = np.full(n_rows, np.inf)
         hover_t = self._hover_thrusts
@@ -816,11 +819,7 @@ class LinearMPC:
         self._u[: self.n_u] = np.tile(self.airframe.thrust_max_n - hover_t, self.M)
         self._l[end:] = 0.0
         self._inv_d = 1.0 / self._d
-        if shared is None:
-            self._x_shift = self._shift_map(self.n_u, self.n_slack)
-            self._y_shift = self._dual_shift_map(n_rows)
-        else:
-            self._x_shift, self._y_shift = shared.x_shift, shared.y_shift
+        self._x_shift, self._y_shift = shared.x_shift, shared.y_shift
         self._y_prev: FloatArray | None = None
         self._y_cold = np.zeros(n_rows)
         self._y_cold[end:] = -self._slack_linear
@@ -853,7 +852,6 @@ class LinearMPC:
             if isinstance(b.limit, str)
         ]
         self._path_in = np.zeros(self._m.path.shape[1])
-        return self._d, a_mask, p_mask, self._a_idx, self._p_idx, self._x_shift, self._y_shift
 
     def _shift_map(self, n_inputs: int, n_per_step: int) -> np.ndarray:
         """Source index of each entry of a vector laid out as [M input blocks | blocks of P per-step rows] one

@@ -333,7 +333,7 @@ def judge_results(args: argparse.Namespace) -> int:
             ("--jobs", args.jobs),
             ("--out", args.out if args.compare is None else None),
             ("--rrd", args.rrd),
-            ("--no-figures", getattr(args, "no_figures", False)),
+            ("--no-figures", args.no_figures),
             ("--force", args.force),
             ("--variants", args.variants),
             ("--set", args.overrides),
