@@ -68,27 +68,13 @@ def test_the_observation_is_the_same_in_every_direction_of_travel() -> None:
     turned = features(rot @ p + shift, rot @ v, rpy + turn, rates, rot @ tp + shift, rot @ tv, tyaw + a)
     np.testing.assert_allclose(turned, base, atol=1e-12)
     # 1 m ahead of the target along the quad's heading is +1 on the first feature, 1 m to its left +1 on the second
-    yaw = 0.9
-    ahead = features(
-        np.array([np.cos(yaw), np.sin(yaw), 0.0]),
-        *(np.zeros(3),) * 1,
-        np.array([0, 0, yaw]),
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros(3),
-        np.asarray(yaw),
-    )
-    np.testing.assert_allclose(ahead[0:3], [1.0, 0.0, 0.0], atol=1e-12)
-    left = features(
-        np.array([-np.sin(yaw), np.cos(yaw), 0.0]),
-        np.zeros(3),
-        np.array([0, 0, yaw]),
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros(3),
-        np.asarray(yaw),
-    )
-    np.testing.assert_allclose(left[0:3], [0.0, 1.0, 0.0], atol=1e-12)
+    yaw, zero = 0.9, np.zeros(3)
+
+    def at(position: list[float]) -> np.ndarray:
+        return features(np.array(position), zero, np.array([0.0, 0.0, yaw]), zero, zero, zero, np.asarray(yaw))
+
+    np.testing.assert_allclose(at([np.cos(yaw), np.sin(yaw), 0.0])[0:3], [1.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(at([-np.sin(yaw), np.cos(yaw), 0.0])[0:3], [0.0, 1.0, 0.0], atol=1e-12)
 
 
 def test_the_training_filter_follows_a_car_from_late_noisy_frames() -> None:
